@@ -3,9 +3,11 @@
     python benchmarks/bench_mitsuba.py [--n 1000000] [--repeat 5]
 
 brdfkit: ``make_model("ggx", alpha_u=0.3, alpha_v=0.15, eta=0.2, k=3.0).eval(wi, wo, bands)``
-on RGB and on 4 wavelengths (450, 520, 600, 680 nm), float64, the direction check and the
+on RGB and on 4 wavelengths (450, 520, 600, 680 nm), with float32 directions (computed in
+float32, as Mitsuba computes) and with float64 ones (brdfkit's default precision), the
 fused microfacet kernel compiled by numba on all cores (brdfkit/models/kernels.py; the
-untimed warm-up call loads them from numba's cache), the horizon mask in numpy.
+untimed warm-up call loads it from numba's cache), which also tests the directions for
+unit length and zeroes the horizon. The ratio that the target reads is the float32 one.
 Mitsuba 3: the same BSDF (``roughconductor``, ggx, sample_visible, separable Smith) in the
 ``llvm_ad_rgb`` and ``llvm_ad_spectral`` variants (float32, Dr.Jit's LLVM JIT, vectorized
 over all pairs, all cores), one variant per subprocess (a process holds one variant);
@@ -37,6 +39,7 @@ RESULTS = Path(__file__).parent / "results" / "mitsuba.json"
 LLVM = "/usr/lib/x86_64-linux-gnu/libLLVM-19.so"
 WAVELENGTHS = (450.0, 520.0, 600.0, 680.0)
 PARAMS = {"alpha_u": 0.3, "alpha_v": 0.15, "eta": 0.2, "k": 3.0}
+PRECISIONS = (np.float32, np.float64)
 CHECK = 10_000
 """Pairs whose values are compared (f cos θi, relative) as a sanity check of the timing."""
 
@@ -45,12 +48,14 @@ def brdfkit_times(n: int, repeat: int) -> dict:
     from brdfkit.models import make_model
     from brdfkit.spectral.bands import Bands
 
-    wi, wo = directions(n)
     model = make_model("ggx", PARAMS)
     out = {}
-    for name, bands in (("rgb", Bands.rgb()), ("4", Bands.wavelengths(WAVELENGTHS))):
-        out[name] = median_seconds(lambda b=bands: model.eval(wi, wo, b), repeat)
-        out[name + "_check"] = model.eval(wi[:CHECK], wo[:CHECK], bands) * wi[:CHECK, 2:3]
+    for dtype in PRECISIONS:
+        wi, wo = (w.astype(dtype) for w in directions(n))
+        for name, bands in (("rgb", Bands.rgb()), ("4", Bands.wavelengths(WAVELENGTHS))):
+            key = f"{name}/{np.dtype(dtype).name}"
+            out[key] = median_seconds(lambda b=bands, i=wi, o=wo: model.eval(i, o, b), repeat)
+            out[key + "_check"] = model.eval(wi[:CHECK], wo[:CHECK], bands) * wi[:CHECK, 2:3]
     return out
 
 
@@ -113,21 +118,25 @@ def main(argv=None) -> None:
     ours = brdfkit_times(args.n, args.repeat)
     theirs = mitsuba_times(args.n, args.repeat)
     rows = []
-    print(f"{'bands':>6} {'brdfkit s':>10} {'mitsuba s':>10} {'first call s':>12} {'ratio':>7} "
-          f"{'max rel diff':>12}")
+    print(f"{'bands':>6} {'brdfkit':>8} {'brdfkit s':>10} {'mitsuba s':>10} {'first call s':>12} "
+          f"{'ratio':>7} {'max rel diff':>12}")
     for name in ("rgb", "4"):
-        ratio = ours[name] / theirs[name]["seconds"]
-        ref = np.array(theirs[name]["check"])
-        agree = float(np.max(np.abs(ours[name + "_check"] - ref)
-                             / np.maximum(np.abs(ref), 1e-6 * np.abs(ref).max())))
-        rows.append({"bands": name, "pairs": args.n, "brdfkit_seconds": ours[name],
-                     "mitsuba_variant": theirs[name]["variant"],
-                     "mitsuba_seconds": theirs[name]["seconds"],
-                     "mitsuba_first_call_seconds": theirs[name]["first_call_seconds"],
-                     "ratio_brdfkit_over_mitsuba": ratio,
-                     "max_relative_difference_first_pairs": agree})
-        print(f"{name:>6} {ours[name]:10.4f} {theirs[name]['seconds']:10.4f} "
-              f"{theirs[name]['first_call_seconds']:12.4f} {ratio:7.1f} {agree:12.2e}")
+        for dtype in PRECISIONS:
+            key = f"{name}/{np.dtype(dtype).name}"
+            ratio = ours[key] / theirs[name]["seconds"]
+            ref = np.array(theirs[name]["check"])
+            agree = float(np.max(np.abs(ours[key + "_check"] - ref)
+                                 / np.maximum(np.abs(ref), 1e-6 * np.abs(ref).max())))
+            rows.append({"bands": name, "pairs": args.n, "brdfkit_precision": np.dtype(dtype).name,
+                         "brdfkit_seconds": ours[key],
+                         "mitsuba_variant": theirs[name]["variant"],
+                         "mitsuba_seconds": theirs[name]["seconds"],
+                         "mitsuba_first_call_seconds": theirs[name]["first_call_seconds"],
+                         "ratio_brdfkit_over_mitsuba": ratio,
+                         "max_relative_difference_first_pairs": agree})
+            print(f"{name:>6} {np.dtype(dtype).name:>8} {ours[key]:10.4f} "
+                  f"{theirs[name]['seconds']:10.4f} {theirs[name]['first_call_seconds']:12.4f} "
+                  f"{ratio:7.2f} {agree:12.2e}")
     import mitsuba
 
     meta = {"pairs": args.n, "repeat": args.repeat, "numpy": np.__version__,

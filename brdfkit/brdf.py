@@ -4,7 +4,9 @@ A BRDF value is ``f(wi, wo)`` in 1/sr, without any cosine factor (DESIGN.md).
 ``wi`` points from the surface toward the light, ``wo`` toward the viewer;
 both are unit vectors of shape ``(..., 3)`` in the local frame (z = normal).
 ``eval`` returns ``(..., len(bands))`` and is 0 where either direction is at
-or below the horizon.
+or below the horizon. Precision follows the directions, as in numpy: float32
+``wi`` and ``wo`` give a float32 result (the compiled kernels then compute in
+float32, as a renderer does), anything else float64 (:func:`precision`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from brdfkit.spectral.bands import Bands
 
 UNIT_TOLERANCE = 1e-5
 """How far from 1 a direction's length may be before it is refused."""
+NORM2_TOLERANCE = 2 * UNIT_TOLERANCE
+"""The same bound on |‖w‖² - 1|, which is what the checks compute."""
 
 
 @runtime_checkable
@@ -31,14 +35,22 @@ class BRDF(Protocol):
         ...
 
 
-def as_directions(wi, wo) -> tuple[np.ndarray, np.ndarray]:
-    """Check two direction arrays and broadcast them against each other.
+def precision(wi, wo) -> type:
+    """``np.float32`` where both direction arrays are float32, else ``np.float64``."""
+    single = all(getattr(w, "dtype", None) == np.float32 for w in (wi, wo))
+    return np.float32 if single else np.float64
+
+
+def as_directions(wi, wo, dtype=np.float64, unit=True) -> tuple[np.ndarray, np.ndarray]:
+    """Check two direction arrays, as ``dtype``, and broadcast them against each other.
 
     Raises BRDFKitError for a last axis that is not 3, non-finite entries,
     vectors that are not unit length, or shapes that do not broadcast.
+    ``unit=False`` leaves the last two tests to a compiled kernel that counts the rows
+    failing them in its own pass over the directions and then calls :func:`check_unit`.
     """
-    wi = _as_unit("wi", wi)
-    wo = _as_unit("wo", wo)
+    wi = _as_vectors("wi", wi, dtype, unit)
+    wo = _as_vectors("wo", wo, dtype, unit)
     try:
         return np.broadcast_arrays(wi, wo)
     except ValueError:
@@ -47,19 +59,26 @@ def as_directions(wi, wo) -> tuple[np.ndarray, np.ndarray]:
         ) from None
 
 
-def _as_unit(name: str, w) -> np.ndarray:
-    w = np.asarray(w, dtype=np.float64)
+def _as_vectors(name: str, w, dtype, unit: bool) -> np.ndarray:
+    w = np.asarray(w, dtype=dtype)
     if w.ndim == 0 or w.shape[-1] != 3:
         raise BRDFKitError(f"{name} must have shape (..., 3), got {w.shape}")
-    if w.size and _count_not_unit()(as_rows(w), 2 * UNIT_TOLERANCE):
+    if unit:
+        check_unit(name, w)
+    return w
+
+
+def check_unit(name: str, w: np.ndarray) -> None:
+    """Raise BRDFKitError naming the first entry of ``w`` (..., 3) that is not a finite
+    unit vector, if there is one."""
+    if w.size and _count_not_unit()(as_rows(w), NORM2_TOLERANCE):
         norm2 = np.einsum("...i,...i->...", w, w)
-        bad = ~(np.abs(norm2 - 1.0) <= 2 * UNIT_TOLERANCE)
+        bad = ~(np.abs(norm2 - 1.0) <= NORM2_TOLERANCE)
         index = tuple(int(i) for i in np.unravel_index(np.argmax(bad), bad.shape))
         raise BRDFKitError(
             f"{name} must be unit vectors: {name}{list(index)} = {np.array2string(w[index])} "
             f"has length {np.sqrt(norm2[index]):.6g}"
         )
-    return w
 
 
 def as_rows(w: np.ndarray) -> np.ndarray:
@@ -77,21 +96,30 @@ PARALLEL_ROWS = 1 << 15
 thread pool costs more than the work (about 1 ms a call on a loaded 2-core machine)."""
 
 
-def jit_by_size(func):
+FAST_MATH = frozenset({"nsz", "arcp", "contract", "afn", "reassoc"})
+"""LLVM fast-math flags a kernel may ask for: they let LLVM vectorize loops with selects
+and strided stores (about 2x on the microfacet kernel) and fuse multiply-adds; "nnan" and
+"ninf" are left out, so NaN and inf keep their meaning (kernels test for them)."""
+
+
+def jit_by_size(func, fastmath=frozenset(), rows=1):
     """``func`` compiled twice by numba (parallel, and serial with prange as range), both
-    cached on disk; the returned callable picks one by the row count of its first
-    argument. The serial copy gets its own name so the two cache entries stay apart."""
+    cached on disk; the returned callable picks one by the length of its first argument
+    divided by ``rows`` (its entries per row: 3 for a flat (3N,) direction array). The
+    serial copy gets its own name so the two cache entries stay apart. ``fastmath``: a
+    subset of :data:`FAST_MATH`."""
     import numba
 
     serial = types.FunctionType(func.__code__, func.__globals__, func.__name__ + "_serial",
                                 func.__defaults__, func.__closure__)
     serial.__qualname__ = func.__qualname__ + "_serial"
-    flags = {"cache": True, "nogil": True, "error_model": "numpy"}  # x/0 is inf, not raise
+    flags = {"cache": True, "nogil": True, "error_model": "numpy",  # x/0 is inf, not raise
+             "fastmath": set(fastmath)}
     small = numba.njit(**flags)(serial)
     large = numba.njit(parallel=True, **flags)(func)
 
     def call(*args):
-        return (large if args[0].shape[0] >= PARALLEL_ROWS else small)(*args)
+        return (large if args[0].shape[0] >= PARALLEL_ROWS * rows else small)(*args)
 
     return call
 

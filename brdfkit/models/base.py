@@ -14,7 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from brdfkit.brdf import as_directions
+from brdfkit.brdf import as_directions, precision
 from brdfkit.errors import BRDFKitError
 from brdfkit.geometry.quadrature import cosine_hemisphere, cosine_hemisphere_pdf
 from brdfkit.params import Parameters, ParameterSpec
@@ -35,6 +35,11 @@ class BRDFModel:
     parameter_specs: ClassVar[tuple[ParameterSpec, ...]] = ()
     aliases: ClassVar[dict[str, tuple[str, ...]]] = {}
     """Names that set several parameters at once, e.g. ``alpha`` -> (alpha_u, alpha_v)."""
+    compiled_eval: ClassVar[bool] = False
+    """True where ``_eval`` is a compiled kernel (:mod:`brdfkit.models.kernels`) that tests
+    the directions for unit length in its own pass over them, zeroes f at or below the
+    horizon and returns a new array of the full shape and the directions' precision, so
+    that ``eval`` leaves those passes to it."""
 
     def __init__(self, params: Mapping | None = None, **values):
         self.params = Parameters(self.specs())
@@ -60,15 +65,19 @@ class BRDFModel:
 
     # evaluation -------------------------------------------------------------
     def eval(self, wi, wo, bands: Bands | str = "rgb", params: Parameters | None = None):
-        """f(wi, wo) in 1/sr, shape ``(..., len(bands))``; ``params`` overrides self.params."""
-        wi, wo = as_directions(wi, wo)
+        """f(wi, wo) in 1/sr, shape ``(..., len(bands))``, float32 for float32 directions
+        (:func:`brdfkit.brdf.precision`), else float64; ``params`` overrides self.params."""
+        dtype = precision(wi, wo)
+        wi, wo = as_directions(wi, wo, dtype, unit=not self.compiled_eval)
         bands = Bands.parse(bands)
         values = self._resolve(dict((params if params is not None else self.params).items()),
                                bands)
         with np.errstate(all="ignore"):
             f = self._eval(wi, wo, bands, values)
+        if self.compiled_eval:
+            return f
         above = (wi[..., 2] > 0) & (wo[..., 2] > 0)
-        return _zero_below(f, above, len(bands), (wi, wo))
+        return _zero_below(f, above, len(bands), (wi, wo), dtype)
 
     def _eval(self, wi, wo, bands: Bands, p: dict) -> np.ndarray:
         """f for directions above the horizon; ``p`` maps names to resolved values.
@@ -120,21 +129,22 @@ class BRDFModel:
         return f"{type(self).__name__}({', '.join(f'{k}={v}' for k, v in self.params.items())})"
 
 
-def _zero_below(f, above: np.ndarray, nb: int, inputs=()) -> np.ndarray:
-    """``np.where(above[..., None], f, 0.0)`` of shape ``above.shape + (nb,)``,
-    writing that array only once.
+def _zero_below(f, above: np.ndarray, nb: int, inputs=(), dtype=np.float64) -> np.ndarray:
+    """``np.where(above[..., None], f, 0.0)`` of shape ``above.shape + (nb,)`` and
+    ``dtype``, writing that array only once where f has that dtype.
 
-    A float64 array of the full shape that owns its memory is the model's new
+    An array of ``dtype`` and the full shape that owns its memory is the model's new
     result (the ``_eval`` contract) and is zeroed in place unless it overlaps one
-    of ``inputs``; a float64 view or a smaller array that broadcasts is copied
-    once, then zeroed; any other dtype goes through ``np.where``.
+    of ``inputs``; a view or a smaller array of ``dtype`` that broadcasts is copied
+    once, then zeroed; any other dtype goes through ``np.where`` and a cast.
     """
     shape = (*above.shape, nb)
     f = np.asarray(f)
     fits = f.ndim <= len(shape) and all(a in (1, b) for a, b in zip(f.shape[::-1], shape[::-1],
                                                                       strict=False))
-    if f.dtype != np.float64 or not fits:
-        return np.where(np.broadcast_to(above[..., None], shape), f, 0.0)
+    if f.dtype != dtype or not fits:
+        return np.where(np.broadcast_to(above[..., None], shape), f, 0.0).astype(dtype,
+                                                                                 copy=False)
     if (f.shape != shape or not (f.flags.writeable and f.flags.owndata)
             or any(np.may_share_memory(f, x) for x in inputs)):
         f = np.array(np.broadcast_to(f, shape))
@@ -184,6 +194,7 @@ class Sum(BRDFModel):
             for i, n in enumerate(names)
         ]
         self.reciprocal = all(c.reciprocal for c in self.components)
+        self.compiled_eval = all(c.compiled_eval for c in self.components)
         self.energy_conserving = all(c.energy_conserving for c in self.components)
         self.energy_note = "when the lobes' albedos sum to at most 1"
         super().__init__()

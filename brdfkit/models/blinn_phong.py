@@ -65,6 +65,7 @@ def lobe_scale(n, normalization: str):
 class BlinnPhong(HalfVectorSampling, BRDFModel):
     name = "blinn-phong"
     title = "Blinn-Phong"
+    compiled_eval = True
     reference = ("J. F. Blinn, 1977, Models of Light Reflection for Computer Synthesized "
                  "Pictures, SIGGRAPH '77")
     reciprocal = True

@@ -11,11 +11,19 @@ on the first call that needs it (about 0.4 s import plus the cache load per
 process), so importing brdfkit and evaluating other models never pay for it.
 Each kernel is the only implementation of its formula in model evaluation; the
 model module keeps the scalar factors (normalizations) and the docstring. The
-microfacet kernel compiles the Fresnel formulas of :mod:`brdfkit.terms.fresnel`
-(one implementation, read by numpy or by numba); its D and Smith Λ are those of
-:mod:`brdfkit.terms.distribution` written per pair (the numpy forms there serve
-sampling, pdfs and the checks; the tests hold the two against each other and
-against Mitsuba 3).
+microfacet kernel compiles the elementwise formulas of :mod:`brdfkit.terms`
+(D and Λ of ``distribution``, G of ``masking``, F of ``fresnel``): one
+implementation of each, read on numpy arrays by the terms and on scalars here.
+
+Precision follows the directions (:func:`brdfkit.brdf.precision`): each kernel
+takes ``real``, np.float32 or np.float64, computes in it and returns it
+(numba compiles one version of each). float32 halves the memory traffic and
+doubles the SIMD width; its relative error is ~1e-6 (tests hold it to float64).
+Each kernel also counts the direction pairs that are not finite unit vectors and
+zeroes f at or below the horizon, in its one pass over the directions, so that
+``eval`` skips its own passes for these (``BRDFModel.compiled_eval``); the
+wrappers below raise through :func:`brdfkit.brdf.check_unit` where the count is
+not 0.
 """
 
 from __future__ import annotations
@@ -25,18 +33,36 @@ import math
 
 import numpy as np
 
-from brdfkit.brdf import as_rows, jit_by_size
+from brdfkit.brdf import FAST_MATH, NORM2_TOLERANCE, as_rows, check_unit, jit_by_size
 from brdfkit.terms import fresnel
+from brdfkit.terms.distribution import (
+    beckmann_d,
+    beckmann_lambda,
+    beckmann_lambda_walter,
+    blinn_d,
+    gaussian_d,
+    ggx_d,
+    ggx_lambda,
+)
+from brdfkit.terms.masking import smith_correlated_g, smith_g, v_cavity_g
+
+
+def _bands(x, nb: int, real) -> np.ndarray:
+    """A factor that broadcasts to (nb,), as a contiguous (nb,) array of ``real``."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(x, real), (nb,)))
 
 
 def blinn_phong(wi, wo, diffuse, specular, n, nb: int) -> np.ndarray:
     """``diffuse + specular max(0, N·H)^n`` with H = (wi + wo) / |wi + wo|, of shape
-    ``wi.shape[:-1] + (nb,)``, for ``wi``, ``wo`` (..., 3) of one shape (as_directions
-    broadcasts them) and factors that broadcast to (nb,)."""
-    diffuse, specular = (np.ascontiguousarray(np.broadcast_to(np.asarray(x, np.float64), (nb,)))
-                         for x in (diffuse, specular))
-    out = np.empty((*wi.shape[:-1], nb))  # owns its memory: base.eval zeroes it in place
-    _blinn_phong()(as_rows(wi), as_rows(wo), diffuse, specular, float(n), out.reshape(-1, nb))
+    ``wi.shape[:-1] + (nb,)`` and the dtype of ``wi``, for ``wi``, ``wo`` (..., 3) of one
+    shape and dtype (as_directions broadcasts them) and factors that broadcast to (nb,);
+    0 where either direction is at or below the horizon."""
+    real = wi.dtype.type
+    out = np.empty((*wi.shape[:-1], nb), real)
+    bad = _blinn_phong()(as_rows(wi).reshape(-1), as_rows(wo).reshape(-1),
+                         _bands(diffuse, nb, real), _bands(specular, nb, real), real(n),
+                         out.reshape(-1), real(NORM2_TOLERANCE), real)
+    _refuse_not_unit(bad, wi, wo)
     return out
 
 
@@ -45,16 +71,40 @@ def _blinn_phong():
     import numba
 
     power = _power(numba)
+    not_unit = _not_unit(numba)
+    U = np.uint64  # unsigned indices (see _microfacet)
 
-    def kernel(wi, wo, diffuse, specular, n, out):
-        for i in numba.prange(wi.shape[0]):
-            hx, hy, hz = wi[i, 0] + wo[i, 0], wi[i, 1] + wo[i, 1], wi[i, 2] + wo[i, 2]
-            cos_h = hz / np.sqrt(hx * hx + hy * hy + hz * hz)
-            lobe = power(cos_h, n) if cos_h > 0.0 else 0.0
-            for c in range(diffuse.size):
-                out[i, c] = diffuse[c] + specular[c] * lobe
+    def kernel(wi, wo, diffuse, specular, n, out, tol, real):
+        pairs, nb = U(wi.shape[0] // 3), U(diffuse.shape[0])
+        tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+        not_units = np.zeros(tasks, real)
+        for task in numba.prange(tasks):
+            bad = real(0)
+            start = task * U(BLOCK)
+            for p in range(start, min(pairs, start + U(BLOCK))):
+                i = U(3) * p
+                hx, hy, hz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], wi[i + U(2)] + wo[i + U(2)]
+                cos_h = hz / np.sqrt(hx * hx + hy * hy + hz * hz)
+                lobe = power(cos_h, n, real) if cos_h > real(0) else real(0)
+                above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
+                bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+                for c in range(nb):
+                    out[p * nb + c] = diffuse[c] + specular[c] * lobe if above else real(0)
+            not_units[task] = bad
+        return int(not_units.sum())
 
-    return jit_by_size(kernel)
+    return jit_by_size(kernel, rows=3)
+
+
+def _not_unit(numba):
+    @numba.njit(inline="always", cache=True)
+    def not_unit(w, i, tol, real):
+        """1 where the direction at entries i..i+2 of a flat direction array is not a finite
+        unit vector, else 0."""
+        x, y, z = w[i], w[i + np.uint64(1)], w[i + np.uint64(2)]
+        return real(0) if abs(x * x + y * y + z * z - real(1)) <= tol else real(1)
+
+    return not_unit
 
 
 def _power(numba):
@@ -62,11 +112,11 @@ def _power(numba):
     error below ~n·1e-16; pow() costs ~30 ns, about 60% of a Blinn-Phong RGB eval), else pow."""
 
     @numba.njit(inline="always", cache=True)
-    def power(x, n):
+    def power(x, n, real):
         k = int(n)
         if k != n or not 0 <= k <= 1024:
             return x ** n
-        r = 1.0
+        r = real(1)
         while k:
             if k & 1:
                 r *= x
@@ -83,128 +133,183 @@ FRESNEL_CODES = {"none": 0, "schlick": 1, "dielectric": 2, "conductor": 3}
 
 
 def microfacet(wi, wo, d, masking: str, fresnel_kind: str, ks, fa, fb, nb: int) -> np.ndarray:
-    """ks F(wi·h) D(h) G(wi, wo, h) / (4 cos θi cos θo) of shape ``wi.shape[:-1] + (nb,)``.
+    """ks F(wi·h) D(h) G(wi, wo, h) / (4 cos θi cos θo) of shape ``wi.shape[:-1] + (nb,)``
+    and the dtype of ``wi``, stored band-major (each band contiguous, as Mitsuba 3 keeps a
+    spectrum: the kernel writes each band in one vectorized pass); ``np.ascontiguousarray``
+    gives the pair-major layout.
 
     ``d`` is a :class:`brdfkit.terms.distribution.Distribution` (its D; Λ is GGX's for
     ggx, else Beckmann's, exact or walter2007 as ``d`` says); ``masking`` a name of
     :data:`MASKING_CODES`; ``fresnel_kind`` one of :data:`FRESNEL_CODES` with its
     inputs ``fa``, ``fb`` (schlick: f0; dielectric: η; conductor: n, k), each
-    broadcasting to (nb,), checked by the caller. 0 where wi·h or wo·h <= 0 or either
-    direction is at or below the horizon.
+    broadcasting to (nb,), checked by the caller. 0 where wi·h <= 0 or either direction
+    is at or below the horizon, and where f is not finite at this precision (directions
+    within ~1e-19 of the horizon in float32, ~1e-150 in float64, where 1/(cos θi cos θo)
+    overflows).
     """
+    real = wi.dtype.type
     kind = DISTRIBUTION_CODES[d.name]
-    smith = d if kind < 2 else d._smith
-    c0, c1 = {2: lambda: ((d.exponent + 2) / (2 * np.pi), d.exponent),
-              3: lambda: (d.norm, d.m)}.get(kind, lambda: (0.0, 0.0))()
-    walter = getattr(smith, "g1", "exact") == "walter2007"
-    ks, fa, fb = (np.ascontiguousarray(np.broadcast_to(np.asarray(x, np.float64), (nb,)))
-                  for x in (ks, fa, fb))
-    out = np.empty((*wi.shape[:-1], nb))  # owns its memory: base.eval zeroes it in place
-    _microfacet()(as_rows(wi), as_rows(wo), kind, MASKING_CODES[masking],
-                  FRESNEL_CODES[fresnel_kind], d.alpha_u, d.alpha_v, float(c0), float(c1),
-                  walter, ks, fa, fb, out.reshape(-1, nb))
-    return out
+    walter = getattr(d if kind < 2 else d._smith, "g1", "exact") == "walter2007"
+    c0, c1 = (d.exponent, 0.0) if kind == 2 else (d.m, d.norm) if kind == 3 else (0.0, 0.0)
+    out = np.empty((nb, *wi.shape[:-1]), real)
+    bad = _microfacet()(as_rows(wi).reshape(-1), as_rows(wo).reshape(-1), kind,
+                        MASKING_CODES[masking], FRESNEL_CODES[fresnel_kind], walter,
+                        real(d.alpha_u), real(d.alpha_v), real(c0), real(c1),
+                        *(_bands(x, nb, real) for x in (ks, fa, fb)), out.reshape(-1),
+                        real(NORM2_TOLERANCE), real)
+    _refuse_not_unit(bad, wi, wo)
+    return np.moveaxis(out, 0, -1)
+
+
+def _refuse_not_unit(bad: int, wi, wo) -> None:
+    """Raise the error of :func:`brdfkit.brdf.check_unit` where a kernel counted ``bad`` > 0
+    pairs that are not finite unit vectors."""
+    if bad:
+        check_unit("wi", wi)
+        check_unit("wo", wo)
 
 
 CHUNK = 256
-"""Pairs per block: each step below is a branch-free loop over a block (L1-resident
-buffers), so that LLVM vectorizes it; about 2x faster than one branchy loop per pair."""
+"""Pairs per step: each step below is a branch-free loop over L1-resident buffers of
+this length, which LLVM vectorizes (about 2x faster than one branchy loop per pair)."""
+BLOCK = 16 * CHUNK
+"""Pairs per parallel task; a task allocates its buffers once."""
+
+
+TERMS = (ggx_d, beckmann_d, blinn_d, gaussian_d, ggx_lambda, beckmann_lambda,
+         beckmann_lambda_walter, v_cavity_g, smith_g, smith_correlated_g,
+         fresnel.schlick_reflectance, fresnel.dielectric_rs_rp, fresnel.conductor_reflectance)
+"""The formulas the microfacet kernel compiles, in the order :func:`_microfacet` unpacks."""
+
+
+def _compiled_terms(numba):
+    """The elementwise formulas of brdfkit.terms, compiled for inlining; scipy's erf
+    (which the Beckmann Λ calls) read by numba as math.erf."""
+    from numba.extending import overload
+    from scipy.special import erf
+
+    overload(erf)(lambda x: lambda x: math.erf(x))
+    jit = numba.njit(inline="always", cache=True)
+    return tuple(jit(f) for f in TERMS)
 
 
 @functools.cache
 def _microfacet():
     import numba
 
-    jit = numba.njit(inline="always", cache=True)
-    schlick, dielectric_rs_rp, conductor = (jit(f) for f in (
-        fresnel.schlick_reflectance, fresnel.dielectric_rs_rp, fresnel.conductor_reflectance))
-    inv_sqrt_pi = 1.0 / np.sqrt(np.pi)
+    (ggx_d, beckmann_d, blinn_d, gaussian_d, ggx_lambda, beckmann_lambda,
+     beckmann_lambda_walter, v_cavity_g, smith_g, smith_correlated_g, schlick_reflectance,
+     dielectric_rs_rp, conductor_reflectance) = _compiled_terms(numba)
+    not_unit = _not_unit(numba)
+    U = np.uint64  # unsigned indices: numba then emits no negative-index wraparound, which
+    # keeps LLVM from vectorizing the strided loads (about 2x on the half-vector step)
 
     @numba.njit(inline="always", cache=True)
-    def alpha2_tan2(w, i, au, av):
-        """α² tan² θ of w[i], α projected on its azimuth."""
-        x, y, z = au * w[i, 0], av * w[i, 1], w[i, 2]
-        return (x * x + y * y) / (z * z)
+    def half_vector(wi, wo, i, real):
+        """h, wi·h (= wo·h, at most 1), 1 / cos θi, 1 / cos θo and the support test of the
+        pair at entries i..i+2 of the flat direction arrays."""
+        xi, yi, zi = wi[i], wi[i + U(1)], wi[i + U(2)]
+        x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + wo[i + U(2)]
+        r = real(1) / np.sqrt(x * x + y * y + z * z)
+        c = (xi * x + yi * y + zi * z) * r
+        zo = wo[i + U(2)]
+        return (x * r, y * r, z * r, min(c, real(1)), real(1) / zi, real(1) / zo,
+                (c > real(0)) & (zi > real(0)) & (zo > real(0)))
 
     @numba.njit(inline="always", cache=True)
-    def lam(ggx, walter, t):
-        """Smith Λ of GGX or Beckmann (exact or walter2007) from t = α² tan² θ."""
-        if ggx:
-            return 0.5 * (np.sqrt(1.0 + t) - 1.0)
-        a = 1.0 / np.sqrt(t)
-        if walter:
-            v = (1 - 1.259 * a + 0.396 * a * a) / (3.535 * a + 2.181 * a * a)
-            return v if a < 1.6 else 0.0
-        v = 0.5 * (math.erf(a) - 1.0) + np.exp(-a * a) * inv_sqrt_pi / (2.0 * a)
-        return v if t > 0.0 else 0.0
+    def alpha2_tan2(w, i, au, av, inv_z):
+        """α² tan² θ of the direction at entries i..i+2, α projected on its azimuth, from
+        ``inv_z`` = 1 / cos θ."""
+        x, y = au * w[i] * inv_z, av * w[i + U(1)] * inv_z
+        return x * x + y * y
 
-    def kernel(wi, wo, kind, g_kind, f_kind, au, av, c0, c1, walter, ks, fa, fb, out):
-        n, nb = wi.shape[0], out.shape[1]
-        ggx = kind == 1
-        d_scale = 1.0 / (np.pi * au * av)
-        for j in numba.prange((n + CHUNK - 1) // CHUNK):
-            lo, hi = j * CHUNK, min(n, (j + 1) * CHUNK)
-            m = hi - lo
-            hx, hy, hz = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
-            cos_h, lobe, fbuf = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
-            for q in range(m):  # h, wi·h, 1 / (4 cos θi cos θo)
-                i = lo + q
-                x, y, z = wi[i, 0] + wo[i, 0], wi[i, 1] + wo[i, 1], wi[i, 2] + wo[i, 2]
-                r = 1.0 / np.sqrt(x * x + y * y + z * z)
-                hx[q], hy[q], hz[q] = x * r, y * r, z * r
-                cos_h[q] = (wi[i, 0] * x + wi[i, 1] * y + wi[i, 2] * z) * r
-                lobe[q] = 1.0 / (4.0 * wi[i, 2] * wo[i, 2])
-            if kind == 1:  # D of terms.distribution
-                for q in range(m):
-                    x, y = hx[q] / au, hy[q] / av
-                    s = x * x + y * y + hz[q] * hz[q]
-                    lobe[q] *= d_scale / (s * s)
-            elif kind == 0:
-                for q in range(m):
-                    x, y, z2 = hx[q] / au, hy[q] / av, hz[q] * hz[q]
-                    lobe[q] *= d_scale * np.exp(-(x * x + y * y) / z2) / (z2 * z2)
-            elif kind == 2:
-                for q in range(m):
-                    lobe[q] *= c0 * hz[q] ** c1
-            else:
-                for q in range(m):
-                    t = np.arccos(min(hz[q], 1.0)) / c1
-                    lobe[q] *= c0 * np.exp(-t * t)
-            if g_kind == 0:  # G of terms.masking
-                for q in range(m):
-                    i = lo + q
-                    s = 2.0 * hz[q] / (wo[i, 0] * hx[q] + wo[i, 1] * hy[q] + wo[i, 2] * hz[q])
-                    lobe[q] *= min(1.0, min(s * wo[i, 2], s * wi[i, 2]))
-            else:
-                for q in range(m):
-                    i = lo + q
-                    li = lam(ggx, walter, alpha2_tan2(wi, i, au, av))
-                    lv = lam(ggx, walter, alpha2_tan2(wo, i, au, av))
-                    lobe[q] *= 1.0 / ((1.0 + li) * (1.0 + lv)) if g_kind == 1 else (
-                        1.0 / (1.0 + li + lv))
-            for q in range(m):  # χ+ of wi·h, wo·h and the horizon; wi·h as the Fresnel cosine
-                i = lo + q
-                co = wo[i, 0] * hx[q] + wo[i, 1] * hy[q] + wo[i, 2] * hz[q]
-                ok = (cos_h[q] > 0.0) & (co > 0.0) & (wi[i, 2] > 0.0) & (wo[i, 2] > 0.0) & (
-                    hz[q] > 0.0)
-                lobe[q] = lobe[q] if ok else 0.0
-                cos_h[q] = min(max(cos_h[q], 0.0), 1.0)
-            for b in range(nb):  # ks F on each band, written out once per band
-                if f_kind == 3:
+    def kernel(wi, wo, kind, g_kind, f_kind, walter, au, av, c0, c1, ks, fa, fb, out, tol,
+               real):
+        n, nb = U(wi.shape[0] // 3), U(ks.shape[0])
+        iau, iav = real(1) / au, real(1) / av
+        d_scale = iau * iav
+        tasks = (n + U(BLOCK - 1)) // U(BLOCK)
+        not_units = np.zeros(tasks, real)  # per task: a prange reduction here trips numba
+        for task in numba.prange(tasks):
+            bad_here = real(0)
+            hx, hy, hz = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+            cos_d, lobe = np.empty(CHUNK, real), np.empty(CHUNK, real)
+            g_i, g_o = np.empty(CHUNK, real), np.empty(CHUNK, real)
+            ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
+            start = task * U(BLOCK)
+            for lo in range(start, min(n, start + U(BLOCK)), U(CHUNK)):
+                m = min(n, lo + U(CHUNK)) - lo
+                if g_kind == 0:  # h; g_i, g_o: cos θi, cos θo for the V-cavity
                     for q in range(m):
-                        f = conductor(cos_h[q], fa[b], fb[b]) * lobe[q]
-                        fbuf[q] = f if lobe[q] != 0.0 else 0.0
-                elif f_kind == 1:
+                        i = U(3) * (lo + q)
+                        hx[q], hy[q], hz[q], cos_d[q], vi, vo, ok[q] = half_vector(wi, wo, i, real)
+                        lobe[q] = real(0.25) * vi * vo
+                        g_i[q], g_o[q] = wi[i + U(2)], wo[i + U(2)]
+                        bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+                else:  # h; g_i, g_o: α² tan² θ of wi and wo for Λ
                     for q in range(m):
-                        fbuf[q] = schlick(cos_h[q], fa[b]) * lobe[q]
-                elif f_kind == 2:
+                        i = U(3) * (lo + q)
+                        hx[q], hy[q], hz[q], cos_d[q], vi, vo, ok[q] = half_vector(wi, wo, i, real)
+                        lobe[q] = real(0.25) * vi * vo
+                        g_i[q] = alpha2_tan2(wi, i, au, av, vi)
+                        g_o[q] = alpha2_tan2(wo, i, au, av, vo)
+                        bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+                if kind == 1:  # D
                     for q in range(m):
-                        rs, rp = dielectric_rs_rp(cos_h[q], fa[b])
-                        fbuf[q] = 0.5 * (rs + rp) * lobe[q]
+                        lobe[q] *= d_scale * ggx_d(hx[q] * iau, hy[q] * iav, hz[q], real)
+                elif kind == 0:
+                    for q in range(m):
+                        lobe[q] *= d_scale * beckmann_d(hx[q] * iau, hy[q] * iav, hz[q], real)
+                elif kind == 2:
+                    for q in range(m):
+                        lobe[q] *= blinn_d(hz[q], c0, real)
                 else:
                     for q in range(m):
-                        fbuf[q] = lobe[q]
-                for q in range(m):
-                    out[lo + q, b] = ks[b] * fbuf[q]
+                        lobe[q] *= gaussian_d(hz[q], c0, c1, real)
+                if g_kind == 0:  # G
+                    for q in range(m):
+                        lobe[q] *= v_cavity_g(hz[q], cos_d[q], g_i[q], g_o[q], real)
+                else:
+                    if kind == 1:  # Λ
+                        for q in range(m):
+                            g_i[q], g_o[q] = ggx_lambda(g_i[q], real), ggx_lambda(g_o[q], real)
+                    elif walter:
+                        for q in range(m):
+                            g_i[q] = beckmann_lambda_walter(g_i[q], real)
+                            g_o[q] = beckmann_lambda_walter(g_o[q], real)
+                    else:
+                        for q in range(m):
+                            g_i[q] = beckmann_lambda(g_i[q], real)
+                            g_o[q] = beckmann_lambda(g_o[q], real)
+                    if g_kind == 1:
+                        for q in range(m):
+                            lobe[q] *= smith_g(g_i[q], g_o[q], real)
+                    else:
+                        for q in range(m):
+                            lobe[q] *= smith_correlated_g(g_i[q], g_o[q], real)
+                for q in range(m):  # f finite; count the directions that are not unit vectors
+                    ok[q] = ok[q] & (abs(lobe[q]) < real(np.inf))
+                    bad_here += bad[q]
+                for b in range(nb):  # ks F on each band, into that band's row of out
+                    k, a, e = ks[b], fa[b], fb[b]
+                    j = b * n + lo
+                    if f_kind == 3:
+                        for q in range(m):
+                            v = k * conductor_reflectance(cos_d[q], a, e, real) * lobe[q]
+                            out[j + q] = v if ok[q] else real(0)
+                    elif f_kind == 1:
+                        for q in range(m):
+                            v = k * schlick_reflectance(cos_d[q], a, real) * lobe[q]
+                            out[j + q] = v if ok[q] else real(0)
+                    elif f_kind == 2:
+                        for q in range(m):
+                            rs, rp = dielectric_rs_rp(cos_d[q], a, real)
+                            v = k * real(0.5) * (rs + rp) * lobe[q]
+                            out[j + q] = v if ok[q] else real(0)
+                    else:
+                        for q in range(m):
+                            out[j + q] = k * lobe[q] if ok[q] else real(0)
+            not_units[task] = bad_here
+        return int(not_units.sum())
 
-    return jit_by_size(kernel)
+    return jit_by_size(kernel, FAST_MATH, rows=3)

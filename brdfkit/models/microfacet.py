@@ -83,6 +83,7 @@ F0 = ParameterSpec("f0", 0.04, (0.0, 1.0), spectral=True,
 class MicrofacetModel(BRDFModel):
     """Shared evaluation and sampling; subclasses fix pieces through :meth:`_config`."""
 
+    compiled_eval = True
     aliases = {"alpha": ("alpha_u", "alpha_v")}
 
     def _config(self, p) -> tuple[str, str, str, str]:

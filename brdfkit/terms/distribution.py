@@ -45,6 +45,14 @@ density ``pdf(wo, h)``):
   cos θh = u^{1/(n+2)}; Gaussian: Newton on its closed-form CDF).
 The visible-normal density is D_wo(h) = G1(wo, h) max(0, wo·h) D(h) / cos θo
 (Heitz 2014 eq. 38); ``pdf_visible`` evaluates it for every distribution.
+
+D and Λ are written once, as elementwise formulas (``ggx_d``, ``beckmann_d``,
+``blinn_d``, ``gaussian_d``, ``ggx_lambda``, ``beckmann_lambda``,
+``beckmann_lambda_walter``): the classes below read them on numpy arrays and
+the fused microfacet kernel (:mod:`brdfkit.models.kernels`) compiles them with
+numba on scalars, as :mod:`brdfkit.terms.fresnel` does for F. They take the
+components of a unit h with z > 0 (or t = α² tan² θ >= 0) and pass every
+constant through ``real``, the float type of the result.
 """
 
 from __future__ import annotations
@@ -57,6 +65,51 @@ from brdfkit.geometry import dot, normalize
 
 SQRT_PI = np.sqrt(np.pi)
 BECKMANN_G1 = ("exact", "walter2007")
+
+
+# elementwise formulas (numpy arrays or numba scalars) -------------------------------------
+def ggx_d(x, y, z, real=np.float64):
+    """1 / (π (x² + y² + z²)²) of the stretched normal (hx/αu, hy/αv, hz); D is this / (αu αv)."""
+    s = x * x + y * y + z * z
+    return real(1 / np.pi) / (s * s)
+
+
+def beckmann_d(x, y, z, real=np.float64):
+    """exp(-(x² + y²)/z²) / (π z⁴) of the stretched normal; D is this / (αu αv). z² is kept
+    above 1e-18 (D is 0 there in float64 too) so that z⁴ cannot underflow to 0/0 in float32."""
+    z2 = np.maximum(z * z, real(1e-18))
+    return np.exp(-(x * x + y * y) / z2) / (real(np.pi) * z2 * z2)
+
+
+def blinn_d(z, exponent, real=np.float64):
+    """(n + 2)/(2π) z^n."""
+    return (exponent + real(2)) * real(0.5 / np.pi) * z**exponent
+
+
+def gaussian_d(z, m, norm, real=np.float64):
+    """C exp(-(θh/m)²), C = ``norm``."""
+    t = np.arccos(np.minimum(z, real(1))) / m
+    return norm * np.exp(-t * t)
+
+
+def ggx_lambda(t, real=np.float64):
+    """GGX Λ = (sqrt(1 + t) - 1)/2 of t = α² tan² θ."""
+    return real(0.5) * (np.sqrt(real(1) + t) - real(1))
+
+
+def beckmann_lambda(t, real=np.float64):
+    """Exact Beckmann Λ = (erf(a) - 1)/2 + exp(-a²)/(2a√π), a = 1/sqrt(t) (0 at t = 0)."""
+    a = real(1) / np.sqrt(t)
+    return real(0.5) * (erf(a) - real(1)) + np.exp(-a * a) * real(0.5 / SQRT_PI) / a
+
+
+def beckmann_lambda_walter(t, real=np.float64):
+    """Λ = 1/G1 - 1 of Walter 2007's rational G1, a = 1/sqrt(t): 0 for a >= 1.6."""
+    a = real(1) / np.sqrt(t)
+    b = np.minimum(a, real(1.6))  # keeps t = 0 (a = inf) finite before the cut
+    lam = (real(1) - real(1.259) * b + real(0.396) * b * b) / (real(3.535) * b
+                                                                + real(2.181) * b * b)
+    return lam * real(a < real(1.6))
 
 
 def _positive(name: str, value) -> float:
@@ -128,10 +181,13 @@ class _Stretched(Distribution):
     anisotropic = True
     visible_sampling = True
 
-    def _slope2(self, h) -> tuple[np.ndarray, np.ndarray]:
-        """(x²/αu² + y²/αv²) and z² of h."""
+    def _stretched(self, formula, h) -> np.ndarray:
+        """D(h) from the ``formula`` of the stretched normal, 0 for h.z <= 0."""
         h = np.asarray(h, dtype=np.float64)
-        return (h[..., 0] / self.alpha_u) ** 2 + (h[..., 1] / self.alpha_v) ** 2, h[..., 2] ** 2
+        z = h[..., 2]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            d = formula(h[..., 0] / self.alpha_u, h[..., 1] / self.alpha_v, z)
+        return np.where(z > 0, d / (self.alpha_u * self.alpha_v), 0.0)
 
     def sample(self, wo, u):
         return self.sample_visible(wo, u)
@@ -155,19 +211,12 @@ class Beckmann(_Stretched):
         self.g1 = g1
 
     def D(self, h):
-        s2, z2 = self._slope2(h)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            d = np.exp(-s2 / z2) / (np.pi * self.alpha_u * self.alpha_v * z2 * z2)
-        return np.where(np.asarray(h)[..., 2] > 0, d, 0.0)
+        return self._stretched(beckmann_d, h)
 
     def lambda_(self, w):
+        formula = beckmann_lambda_walter if self.g1 == "walter2007" else beckmann_lambda
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            a = 1.0 / np.sqrt(self._alpha2_tan2(w))
-            if self.g1 == "walter2007":
-                lam = (1 - 1.259 * a + 0.396 * a * a) / (3.535 * a + 2.181 * a * a)
-                return np.where(a < 1.6, lam, 0.0)
-            lam = 0.5 * (erf(a) - 1) + np.exp(-a * a) / (2 * a * SQRT_PI)
-        return np.where(np.isinf(a), 0.0, lam)
+            return formula(self._alpha2_tan2(w))
 
     def sample_visible(self, wo, u):
         """Jakob 2014's inversion of the α = 1 visible-slope distribution, stretched."""
@@ -203,13 +252,10 @@ class GGX(_Stretched):
     name = "ggx"
 
     def D(self, h):
-        s2, z2 = self._slope2(h)
-        d = 1.0 / (np.pi * self.alpha_u * self.alpha_v * (s2 + z2) ** 2)
-        return np.where(np.asarray(h)[..., 2] > 0, d, 0.0)
+        return self._stretched(ggx_d, h)
 
     def lambda_(self, w):
-        t = self._alpha2_tan2(w)
-        return np.where(np.isfinite(t), 0.5 * (np.sqrt(1 + t) - 1), np.inf)
+        return ggx_lambda(self._alpha2_tan2(w))
 
     def sample_visible(self, wo, u):
         """Heitz 2018, listing 1: uniform disk on the stretched hemisphere, projected."""
@@ -276,8 +322,7 @@ class Blinn(_AngleLobe):
     def D(self, h):
         z = np.maximum(np.asarray(h, dtype=np.float64)[..., 2], 0.0)
         with np.errstate(divide="ignore"):
-            d = (self.exponent + 2) / (2 * np.pi) * z**self.exponent
-        return np.where(z > 0, d, 0.0)
+            return np.where(z > 0, blinn_d(z, self.exponent), 0.0)
 
     def _theta_from_cdf(self, u):
         # P(cos θ >= c) = 1 - c^{n+2}, so cos θ = (1 - u)^{1/(n+2)}.
@@ -304,8 +349,7 @@ class Gaussian(_AngleLobe):
 
     def D(self, h):
         z = np.asarray(h, dtype=np.float64)[..., 2]
-        theta = np.arccos(np.clip(z, -1.0, 1.0))
-        return np.where(z > 0, self.norm * np.exp(-(theta / self.m) ** 2), 0.0)
+        return np.where(z > 0, gaussian_d(np.maximum(z, 0.0), self.m, self.norm), 0.0)
 
     def _theta_from_cdf(self, u):
         """Invert the closed-form CDF: a tabulated guess, then Newton kept inside its cell."""

@@ -20,7 +20,9 @@ Each reflectance is written once, as an elementwise formula of cos θ in [0, 1]
 (``schlick_reflectance``, ``dielectric_rs_rp``, ``conductor_reflectance``): it
 runs on numpy arrays here and, compiled by numba, on scalars inside the fused
 microfacet kernel (:mod:`brdfkit.models.kernels`). The formulas use only
-arithmetic, ``np.sqrt`` and ``np.maximum``, so both readings agree.
+arithmetic, ``np.sqrt`` and ``np.maximum``, so both readings agree, and pass
+every constant through ``real``, the float type of the result (numba types a
+bare ``0.5`` as float64, which would turn float32 arithmetic into float64).
 """
 
 from __future__ import annotations
@@ -44,38 +46,38 @@ def _spectral(cos_theta, value, dtype=np.float64):
 
 
 # elementwise formulas, cos θ in [0, 1] (numpy arrays or numba scalars) --------------------
-def schlick_reflectance(c, f0):
+def schlick_reflectance(c, f0, real=np.float64):
     """F0 + (1 - F0)(1 - c)⁵."""
-    m = 1.0 - c
+    m = real(1) - c
     m2 = m * m
-    return f0 + (1.0 - f0) * (m2 * m2 * m)
+    return f0 + (real(1) - f0) * (m2 * m2 * m)
 
 
-def dielectric_rs_rp(c, eta):
+def dielectric_rs_rp(c, eta, real=np.float64):
     """(Rs, Rp) for a real η > 0; total internal reflection (cos θt = 0) gives 1, 1.
-    c is kept above 1e-300 so that grazing incidence with η ≤ 1 is 1 and not 0/0."""
-    c = np.maximum(c, 1e-300)
-    sin2_t = (1.0 - c * c) / (eta * eta)
-    ct = np.sqrt(np.maximum(0.0, 1.0 - sin2_t))
+    c is kept above 1e-30 so that grazing incidence with η ≤ 1 is 1 and not 0/0."""
+    c = np.maximum(c, real(1e-30))
+    sin2_t = (real(1) - c * c) / (eta * eta)
+    ct = np.sqrt(np.maximum(real(0), real(1) - sin2_t))
     rs = (c - eta * ct) / (c + eta * ct)
     rp = (eta * c - ct) / (eta * c + ct)
     return rs * rs, rp * rp
 
 
-def conductor_reflectance(c, n, k):
-    """(Rs + Rp) / 2 for η = n + ik (pbrt-v3 ``FrConductor``)."""
+def conductor_reflectance(c, n, k, real=np.float64):
+    """(Rs + Rp) / 2 for η = n + ik (pbrt-v3 ``FrConductor``), with its two quotients
+    Rs = (t1 - t2)/(t1 + t2) and Rp = Rs (t3 - t4)/(t3 + t4) taken as one:
+    (Rs + Rp)/2 = Rs t3/(t3 + t4)."""
     c2 = c * c
-    s2 = 1.0 - c2
+    s2 = real(1) - c2
     n2 = n * n
     t0 = n2 - k * k - s2
-    a2b2 = np.sqrt(t0 * t0 + 4.0 * n2 * k * k)
-    a = np.sqrt(np.maximum(0.0, 0.5 * (a2b2 + t0)))
+    a2b2 = np.sqrt(t0 * t0 + real(4) * n2 * k * k)
+    a = np.sqrt(np.maximum(real(0), real(0.5) * (a2b2 + t0)))
     t1 = a2b2 + c2
-    t2 = 2.0 * c * a
-    rs = (t1 - t2) / (t1 + t2)
+    t2 = real(2) * c * a
     t3 = c2 * a2b2 + s2 * s2
-    t4 = t2 * s2
-    return 0.5 * rs * (1.0 + (t3 - t4) / (t3 + t4))
+    return (t1 - t2) * t3 / ((t1 + t2) * (t3 + t2 * s2))
 
 
 # checked parameters ---------------------------------------------------------------------

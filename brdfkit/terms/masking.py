@@ -13,6 +13,10 @@
 Every form carries χ+(wi·h) χ+(wo·h) and is 0 where wi or wo is at or below
 the horizon. Arguments are local-frame unit vectors ``(..., 3)`` and a
 :class:`brdfkit.terms.distribution.Distribution`; results are ``(...,)``.
+Each G is written once as an elementwise formula (``v_cavity_g``, ``smith_g``,
+``smith_correlated_g``), read here on numpy arrays and compiled by numba in the
+fused microfacet kernel (:mod:`brdfkit.models.kernels`), constants through
+``real`` as in :mod:`brdfkit.terms.fresnel`.
 """
 
 from __future__ import annotations
@@ -21,6 +25,22 @@ import numpy as np
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.geometry import dot
+
+
+# elementwise formulas (numpy arrays or numba scalars), for wi·h = wo·h > 0 -------------------
+def v_cavity_g(cos_h, cos_d, cos_i, cos_o, real=np.float64):
+    """min(1, 2 (n·h) min(n·wi, n·wo) / (wo·h)); ``cos_d`` = wo·h = wi·h."""
+    return np.minimum(real(1), real(2) * cos_h * np.minimum(cos_i, cos_o) / cos_d)
+
+
+def smith_g(lambda_i, lambda_o, real=np.float64):
+    """G1(wi) G1(wo) = 1 / ((1 + Λ(wi)) (1 + Λ(wo)))."""
+    return real(1) / ((real(1) + lambda_i) * (real(1) + lambda_o))
+
+
+def smith_correlated_g(lambda_i, lambda_o, real=np.float64):
+    """1 / (1 + Λ(wi) + Λ(wo))."""
+    return real(1) / (real(1) + lambda_i + lambda_o)
 
 
 def _sided(wi, wo, h) -> np.ndarray:
@@ -35,20 +55,19 @@ def v_cavity(distribution, wi, wo, h) -> np.ndarray:
     wo = np.asarray(wo, dtype=np.float64)
     h = np.asarray(h, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        scale = 2 * h[..., 2] / dot(wo, h)
-        g = np.minimum(1.0, np.minimum(scale * wo[..., 2], scale * wi[..., 2]))
+        g = v_cavity_g(h[..., 2], dot(wo, h), wi[..., 2], wo[..., 2])
     return np.where(_sided(wi, wo, h), g, 0.0)
 
 
 def smith(distribution, wi, wo, h) -> np.ndarray:
     """Separable Smith G1(wi, h) G1(wo, h)."""
-    g = distribution.G1(wi, h) * distribution.G1(wo, h)
+    g = smith_g(distribution.lambda_(wi), distribution.lambda_(wo))
     return np.where(_sided(wi, wo, h), g, 0.0)
 
 
 def smith_correlated(distribution, wi, wo, h) -> np.ndarray:
     """Height-correlated Smith 1 / (1 + Λ(wi) + Λ(wo))."""
-    g = 1.0 / (1.0 + distribution.lambda_(wi) + distribution.lambda_(wo))
+    g = smith_correlated_g(distribution.lambda_(wi), distribution.lambda_(wo))
     return np.where(_sided(wi, wo, h), g, 0.0)
 
 
