@@ -1,13 +1,25 @@
-"""The compiled Blinn-Phong kernel against the formula written out in numpy.
+"""The compiled kernels (brdfkit/models/kernels.py).
 
-The expected values use spherical angles: cos θh from the half-vector's
-polar angle, computed by arctan2 rather than by normalizing wi + wo.
+Blinn-Phong against the formula written out in numpy: cos θh from the half-vector's
+polar angle, computed by arctan2 rather than by normalizing wi + wo. The microfacet
+kernel against the product F D G / (4 cos θi cos θo) assembled from the numpy API of
+brdfkit.terms for every distribution, masking and Fresnel form (the terms themselves are
+held to closed forms and Mitsuba 3 in tests/terms). Every registered model in float32
+against the same model in float64 on the same (float32-rounded) directions, and the
+unit-length test and horizon that the kernels do in their own pass.
 """
+
+import itertools
 
 import numpy as np
 import pytest
 
 from brdfkit import make_model
+from brdfkit.errors import BRDFKitError
+from brdfkit.geometry import half_vector
+from brdfkit.models import model_names
+from brdfkit.spectral.bands import Bands
+from brdfkit.terms import conductor, dielectric, distribution, masking, schlick
 
 
 def expected_blinn_phong(wi, wo, kd, ks, n):
@@ -45,3 +57,118 @@ def test_broadcast_and_horizon(n, bands):
 def test_single_pair_shape():
     model = make_model("blinn-phong")
     assert model.eval([0, 0, 1], [0, 0, 1]).shape == (3,)
+
+
+FRESNEL_INPUTS = {"none": {}, "schlick": {"f0": [0.04, 0.5, 0.9]},
+                  "dielectric": {"eta": [1.2, 1.5, 2.4]},
+                  "conductor": {"eta": [0.2, 0.9, 1.1], "k": [3.0, 2.5, 2.2]}}
+
+
+def terms_product(wi, wo, dist, mask, fresnel, g1, alpha_u, alpha_v, inputs):
+    """ks F(wi·h) D(h) G / (4 cos θi cos θo) (ks = 1) from the numpy terms, RGB."""
+    d = distribution(dist, alpha_u, alpha_v, g1=g1)
+    h = half_vector(wi, wo)
+    cos_d = np.einsum("...i,...i->...", wi, h)
+    f = {"none": lambda: np.ones((*cos_d.shape, 3)),
+         "schlick": lambda: schlick(cos_d, inputs["f0"]),
+         "dielectric": lambda: dielectric(cos_d, inputs["eta"]),
+         "conductor": lambda: conductor(cos_d, inputs["eta"], inputs["k"])}[fresnel]()
+    g = masking(mask)(d, wi, wo, h)
+    value = f * (d.D(h) * g / (4 * wi[..., 2] * wo[..., 2]))[..., None]
+    return np.where(((wi[..., 2] > 0) & (wo[..., 2] > 0))[..., None], value, 0.0)
+
+
+@pytest.mark.parametrize("dist,mask,fresnel,g1", [
+    *itertools.product(("beckmann", "ggx", "blinn", "gaussian"),
+                       ("v-cavity", "smith", "smith-correlated"),
+                       ("none", "schlick", "dielectric", "conductor"), ("exact",)),
+    ("beckmann", "smith", "conductor", "walter2007"),
+    ("beckmann", "smith-correlated", "schlick", "walter2007"),
+    ("blinn", "smith", "none", "walter2007"),
+])
+def test_microfacet_kernel_is_the_terms_product(dist, mask, fresnel, g1):
+    rng = np.random.default_rng(3)
+    wi, wo = random_dirs(rng, (400,)), random_dirs(rng, (400,))  # a quarter both above
+    alphas = (0.35, 0.12) if dist in ("beckmann", "ggx") else (0.35, 0.35)
+    inputs = FRESNEL_INPUTS[fresnel]
+    model = make_model("microfacet", {"distribution": dist, "masking": mask,
+                                      "fresnel": fresnel, "beckmann_g1": g1,
+                                      "alpha_u": alphas[0], "alpha_v": alphas[1], **inputs})
+    got = model.eval(wi, wo, "rgb")
+    want = terms_product(wi, wo, dist, mask, fresnel, g1, *alphas, inputs)
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-300)
+    assert np.count_nonzero(got) > 50
+
+
+def test_microfacet_kernel_on_spectral_bands_and_broadcast_shapes():
+    """Band-major storage does not show: shape, values and broadcasting as for any array."""
+    rng = np.random.default_rng(5)
+    wi, wo = random_dirs(rng, (30, 1)), random_dirs(rng, (1, 20))
+    model = make_model("ggx", {"alpha": 0.3, "eta": "Au"})
+    bands = Bands.parse("400:700:25")
+    got = model.eval(wi, wo, bands)
+    assert got.shape == (30, 20, len(bands))
+    pairwise = np.stack([model.eval(np.broadcast_to(wi, (30, 20, 3))[:, j],
+                                    np.broadcast_to(wo, (30, 20, 3))[:, j], bands)
+                         for j in range(20)], axis=1)
+    np.testing.assert_array_equal(got, pairwise)
+    np.testing.assert_array_equal(np.ascontiguousarray(got), got)
+
+
+MODEL_CASES = [(name, {}, 1e-4) for name in model_names()] + [
+    ("lambert+ggx", {}, 1e-4), ("lambert+cook-torrance", {"m": 0.1}, 1e-4),
+    ("microfacet", {"distribution": "beckmann", "masking": "smith", "fresnel": "conductor",
+                    "eta": 0.2, "k": 3.0, "alpha": 0.05}, 1e-4),
+    # cos θh carries float32 rounding (~6e-8) and x^n multiplies it by n
+    ("blinn-phong", {"n": 2000.0}, 2000 * 2.0**-23 * 4),
+]
+
+
+@pytest.mark.parametrize("spec,params,rtol", MODEL_CASES,
+                         ids=[c[0] + str(i) for i, c in enumerate(MODEL_CASES)])
+def test_float32_directions_give_float32_close_to_float64(spec, params, rtol):
+    """Precision follows the directions; float32 arithmetic stays within 1e-4 of float64 on
+    the same directions (relative, or 1e-6 of the largest value where f is tiny)."""
+    rng = np.random.default_rng(11)
+    wi = random_dirs(rng, (3000,)).astype(np.float32)
+    wo = np.concatenate([random_dirs(rng, (2000,)),  # and 1000 near the mirror direction
+                         wi[2000:] * [-1, -1, 1] + rng.normal(0, 0.02, (1000, 3))])
+    wo = (wo / np.linalg.norm(wo, axis=-1, keepdims=True)).astype(np.float32)
+    model = make_model(spec, params)
+    single = model.eval(wi, wo, "rgb")
+    double = model.eval(wi.astype(np.float64), wo.astype(np.float64), "rgb")
+    assert single.dtype == np.float32 and double.dtype == np.float64
+    assert single.shape == double.shape == (3000, 3)
+    scale = np.abs(double).max()
+    np.testing.assert_allclose(single, double, rtol=rtol, atol=1e-6 * scale)
+    below = (wi[:, 2] <= 0) | (wo[:, 2] <= 0)
+    assert np.all(single[below] == 0)
+
+
+def test_mixed_precision_is_float64():
+    model = make_model("ggx")
+    wi = np.array([[0.0, 0.6, 0.8]], np.float32)
+    assert model.eval(wi, wi.astype(np.float64)).dtype == np.float64
+    assert model.eval(wi, [0.0, 0.0, 1.0]).dtype == np.float64
+
+
+@pytest.mark.parametrize("spec", ["ggx", "blinn-phong", "cook-torrance", "ggx+blinn-phong"])
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_compiled_eval_refuses_directions_that_are_not_unit(spec, dtype):
+    """The kernels test unit length in their own pass; the error names the first bad one."""
+    rng = np.random.default_rng(2)
+    wi, wo = random_dirs(rng, (5000,)).astype(dtype), random_dirs(rng, (5000,)).astype(dtype)
+    model = make_model(spec)
+    long = wi.copy()
+    long[4321] *= 1.001
+    with pytest.raises(BRDFKitError, match=r"wi must be unit vectors: wi\[4321\]"):
+        model.eval(long, wo)
+    nan = wo.copy()
+    nan[17, 1] = np.nan
+    with pytest.raises(BRDFKitError, match=r"wo must be unit vectors: wo\[17\].*length nan"):
+        model.eval(wi, nan)
+    inf = wo.copy()
+    inf[0] = [np.inf, 0, 0]
+    with pytest.raises(BRDFKitError, match="wo must be unit vectors"):
+        model.eval(wi, inf)
+    model.eval(wi * (1 + 9e-6 / 2), wo)  # within the tolerance: no error

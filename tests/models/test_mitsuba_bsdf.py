@@ -86,7 +86,8 @@ def ours(model_spec, extra, au, av, eta, k, wi, wo, bands):
     k_v = tuple(k) if len(k) == 3 and nb == 3 else float(k[0])
     model = make_model(model_spec, {"alpha_u": au, "alpha_v": av, "eta": eta_v, "k": k_v,
                                     "fresnel": "conductor", **extra})
-    return model.eval(wi, wo, bands) * wi[:, 2:3], model.pdf(wi, wo)
+    single = model.eval(wi.astype(np.float32), wo.astype(np.float32), bands) * wi[:, 2:3]
+    return model.eval(wi, wo, bands) * wi[:, 2:3], single, model.pdf(wi, wo)
 
 
 def relative(a, b):
@@ -108,19 +109,21 @@ CONFIGS = [
 def test_roughconductor_agreement(variant, dist, spec, extra, rtol):
     rgb = variant == "scalar_rgb"
     bands = Bands.rgb() if rgb else Bands.wavelengths(WAVELENGTHS)
-    worst_f = worst_pdf = 0.0
+    worst_f = worst_single = worst_pdf = 0.0
     count = 0
     for (au, av, eta, k), wi, wo in cases(11 if rgb else 12, rgb):
         ref_f, ref_pdf = mitsuba_values(variant, dist, au, av, eta, k, wi, wo)
-        f, pdf = ours(spec, extra, au, av, eta, k, wi, wo, bands)
+        f, single, pdf = ours(spec, extra, au, av, eta, k, wi, wo, bands)
         worst_f = max(worst_f, float(relative(f, ref_f).max()))
+        worst_single = max(worst_single, float(relative(single, ref_f).max()))
         worst_pdf = max(worst_pdf, float(relative(pdf, ref_pdf).max()))
         count += len(wi)
         assert np.count_nonzero(ref_f[:, 0] > 1e-3) > len(wi) // 4  # the pairs hit the lobe
-    print(f"{variant} {spec} {extra}: {count} pairs, worst relative f cos {worst_f:.2e}, "
-          f"pdf {worst_pdf:.2e}")
+    print(f"{variant} {spec} {extra}: {count} pairs, worst relative f cos {worst_f:.2e} "
+          f"(float32 directions {worst_single:.2e}), pdf {worst_pdf:.2e}")
     assert count >= 10_000
     assert worst_f <= rtol
+    assert worst_single <= rtol
     assert worst_pdf <= rtol
 
 
