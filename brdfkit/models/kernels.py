@@ -151,14 +151,24 @@ def microfacet(wi, wo, d, masking: str, fresnel_kind: str, ks, fa, fb, nb: int) 
     kind = DISTRIBUTION_CODES[d.name]
     walter = getattr(d if kind < 2 else d._smith, "g1", "exact") == "walter2007"
     c0, c1 = (d.exponent, 0.0) if kind == 2 else (d.m, d.norm) if kind == 3 else (0.0, 0.0)
+    ks, fa, fb = (_bands(x, nb, real) for x in (ks, fa, fb))
     out = np.empty((nb, *wi.shape[:-1]), real)
     bad = _microfacet()(as_rows(wi).reshape(-1), as_rows(wo).reshape(-1), kind,
                         MASKING_CODES[masking], FRESNEL_CODES[fresnel_kind], walter,
-                        real(d.alpha_u), real(d.alpha_v), real(c0), real(c1),
-                        *(_bands(x, nb, real) for x in (ks, fa, fb)), out.reshape(-1),
+                        real(d.alpha_u), real(d.alpha_v), real(c0), real(c1), ks, fa, fb,
+                        _first_equal_band(ks, fa, fb), out.reshape(-1),
                         real(NORM2_TOLERANCE), real)
     _refuse_not_unit(bad, wi, wo)
     return np.moveaxis(out, 0, -1)
+
+
+def _first_equal_band(*inputs) -> np.ndarray:
+    """For each band, the first band whose inputs are all equal to its own (itself if none):
+    a spectrally flat F (a scalar η or F0, a grey conductor) is then computed once and
+    copied, as Mitsuba 3's JIT merges identical channels."""
+    _, first, which = np.unique(np.stack(inputs, -1), axis=0, return_index=True,
+                                return_inverse=True)
+    return first[which.reshape(-1)].astype(np.int64)
 
 
 def _refuse_not_unit(bad: int, wi, wo) -> None:
@@ -223,8 +233,8 @@ def _microfacet():
         x, y = au * w[i] * inv_z, av * w[i + U(1)] * inv_z
         return x * x + y * y
 
-    def kernel(wi, wo, kind, g_kind, f_kind, walter, au, av, c0, c1, ks, fa, fb, out, tol,
-               real):
+    def kernel(wi, wo, kind, g_kind, f_kind, walter, au, av, c0, c1, ks, fa, fb, same, out,
+               tol, real):
         n, nb = U(wi.shape[0] // 3), U(ks.shape[0])
         iau, iav = real(1) / au, real(1) / av
         d_scale = iau * iav
@@ -293,7 +303,11 @@ def _microfacet():
                 for b in range(nb):  # ks F on each band, into that band's row of out
                     k, a, e = ks[b], fa[b], fb[b]
                     j = b * n + lo
-                    if f_kind == 3:
+                    if same[b] != b:  # the inputs of an earlier band: copy its values
+                        src = U(same[b]) * n + lo
+                        for q in range(m):
+                            out[j + q] = out[src + q]
+                    elif f_kind == 3:
                         for q in range(m):
                             v = k * conductor_reflectance(cos_d[q], a, e, real) * lobe[q]
                             out[j + q] = v if ok[q] else real(0)

@@ -61,7 +61,7 @@ def test_single_pair_shape():
 
 FRESNEL_INPUTS = {"none": {}, "schlick": {"f0": [0.04, 0.5, 0.9]},
                   "dielectric": {"eta": [1.2, 1.5, 2.4]},
-                  "conductor": {"eta": [0.2, 0.9, 1.1], "k": [3.0, 2.5, 2.2]}}
+                  "conductor": {"eta": [0.2, 0.2, 1.1], "k": [3.0, 3.0, 2.2]}}  # 2 equal bands
 
 
 def terms_product(wi, wo, dist, mask, fresnel, g1, alpha_u, alpha_v, inputs):
