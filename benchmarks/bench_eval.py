@@ -10,8 +10,9 @@ parameters, after one untimed call (which also compiles or loads a model's numba
 kernel, and resolves spectral parameters: ``Spectrum.on`` caches). Peak
 memory is the largest traced allocation above the inputs during one further
 call (tracemalloc, which numpy reports its buffers to), the output included.
-Two reference rows give the floor every model shares: the direction check
-(``as_directions``) and writing an output array of that shape once.
+Two reference rows give the floor a model pays: the direction check
+(``as_directions``; the compiled kernels fold it into their own pass) and writing an
+output array of that shape once.
 Prints a Markdown table; writes benchmarks/results/eval.json.
 """
 
