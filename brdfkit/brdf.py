@@ -6,7 +6,8 @@ both are unit vectors of shape ``(..., 3)`` in the local frame (z = normal).
 ``eval`` returns ``(..., len(bands))`` and is 0 where either direction is at
 or below the horizon. Precision follows the directions, as in numpy: float32
 ``wi`` and ``wo`` give a float32 result (the compiled kernels then compute in
-float32, as a renderer does), anything else float64 (:func:`precision`).
+float32, as a renderer does; the numpy models compute in float64 and cast),
+anything else float64 (:func:`precision`).
 """
 
 from __future__ import annotations
@@ -46,8 +47,9 @@ def as_directions(wi, wo, dtype=np.float64, unit=True) -> tuple[np.ndarray, np.n
 
     Raises BRDFKitError for a last axis that is not 3, non-finite entries,
     vectors that are not unit length, or shapes that do not broadcast.
-    ``unit=False`` leaves the last two tests to a compiled kernel that counts the rows
-    failing them in its own pass over the directions and then calls :func:`check_unit`.
+    ``unit=False`` leaves the finite and unit-length tests to a compiled kernel that
+    counts the rows failing them in its own pass over the directions and then calls
+    :func:`check_unit`.
     """
     wi = _as_vectors("wi", wi, dtype, unit)
     wo = _as_vectors("wo", wo, dtype, unit)
@@ -96,10 +98,12 @@ PARALLEL_ROWS = 1 << 15
 thread pool costs more than the work (about 1 ms a call on a loaded 2-core machine)."""
 
 
-FAST_MATH = frozenset({"nsz", "arcp", "contract", "afn", "reassoc"})
+FAST_MATH = frozenset({"nsz", "contract", "afn", "reassoc"})
 """LLVM fast-math flags a kernel may ask for: they let LLVM vectorize loops with selects
-and strided stores (about 2x on the microfacet kernel) and fuse multiply-adds; "nnan" and
-"ninf" are left out, so NaN and inf keep their meaning (kernels test for them)."""
+(about 2x on the microfacet kernel) and fuse multiply-adds. Left out: "nnan" and "ninf",
+so NaN and inf keep their meaning (kernels test for them), and "arcp", with which LLVM
+turns float32 1/sqrt(t) and x/y into estimate-plus-Newton sequences that give NaN at
+t = 0 and t = inf (a direction along the normal)."""
 
 
 def jit_by_size(func, fastmath=frozenset(), rows=1):

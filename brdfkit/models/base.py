@@ -41,6 +41,12 @@ class BRDFModel:
     horizon and returns a new array of the full shape and the directions' precision, so
     that ``eval`` leaves those passes to it."""
 
+    def __init_subclass__(cls, **kwargs):
+        """A subclass that brings its own ``_eval`` is not compiled unless it says so."""
+        super().__init_subclass__(**kwargs)
+        if "_eval" in vars(cls) and "compiled_eval" not in vars(cls):
+            cls.compiled_eval = False
+
     def __init__(self, params: Mapping | None = None, **values):
         self.params = Parameters(self.specs())
         self.set(dict(params or {}, **values))
@@ -67,8 +73,9 @@ class BRDFModel:
     def eval(self, wi, wo, bands: Bands | str = "rgb", params: Parameters | None = None):
         """f(wi, wo) in 1/sr, shape ``(..., len(bands))``, float32 for float32 directions
         (:func:`brdfkit.brdf.precision`), else float64; ``params`` overrides self.params."""
-        dtype = precision(wi, wo)
-        wi, wo = as_directions(wi, wo, dtype, unit=not self.compiled_eval)
+        dtype = precision(wi, wo)  # the numpy models compute in float64, then cast
+        wi, wo = as_directions(wi, wo, dtype if self.compiled_eval else np.float64,
+                               unit=not self.compiled_eval)
         bands = Bands.parse(bands)
         values = self._resolve(dict((params if params is not None else self.params).items()),
                                bands)

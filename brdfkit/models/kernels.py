@@ -18,7 +18,9 @@ implementation of each, read on numpy arrays by the terms and on scalars here.
 Precision follows the directions (:func:`brdfkit.brdf.precision`): each kernel
 takes ``real``, np.float32 or np.float64, computes in it and returns it
 (numba compiles one version of each). float32 halves the memory traffic and
-doubles the SIMD width; its relative error is ~1e-6 (tests hold it to float64).
+doubles the SIMD width; its relative error is ~1e-6 on smooth lobes and grows with a
+lobe's sharpness (a power n multiplies the rounding of cos θh by n); the tests hold it
+to float64 within 1e-4 (n·2^-21 for Blinn-Phong's power n).
 Each kernel also counts the direction pairs that are not finite unit vectors and
 zeroes f at or below the horizon, in its one pass over the directions, so that
 ``eval`` skips its own passes for these (``BRDFModel.compiled_eval``); the
@@ -84,7 +86,8 @@ def _blinn_phong():
             for p in range(start, min(pairs, start + U(BLOCK))):
                 i = U(3) * p
                 hx, hy, hz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], wi[i + U(2)] + wo[i + U(2)]
-                cos_h = hz / np.sqrt(hx * hx + hy * hy + hz * hz)
+                # at most 1: |wi + wo|² can underflow for opposite grazing pairs in float32
+                cos_h = min(hz / np.sqrt(hx * hx + hy * hy + hz * hz), real(1))
                 lobe = power(cos_h, n, real) if cos_h > real(0) else real(0)
                 above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
                 bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
@@ -238,6 +241,7 @@ def _microfacet():
         n, nb = U(wi.shape[0] // 3), U(ks.shape[0])
         iau, iav = real(1) / au, real(1) / av
         d_scale = iau * iav
+        k_bound = real(2) * np.abs(ks).max() if nb else real(0)  # bounds |ks F| with F <= 1
         tasks = (n + U(BLOCK - 1)) // U(BLOCK)
         not_units = np.zeros(tasks, real)  # per task: a prange reduction here trips numba
         for task in numba.prange(tasks):
@@ -297,8 +301,8 @@ def _microfacet():
                     else:
                         for q in range(m):
                             lobe[q] *= smith_correlated_g(g_i[q], g_o[q], real)
-                for q in range(m):  # f finite; count the directions that are not unit vectors
-                    ok[q] = ok[q] & (abs(lobe[q]) < real(np.inf))
+                for q in range(m):  # f finite (F <= 1); count the directions not unit vectors
+                    ok[q] = ok[q] & (abs(lobe[q]) * k_bound < real(np.inf))
                     bad_here += bad[q]
                 for b in range(nb):  # ks F on each band, into that band's row of out
                     k, a, e = ks[b], fa[b], fb[b]
@@ -322,7 +326,8 @@ def _microfacet():
                             out[j + q] = v if ok[q] else real(0)
                     else:
                         for q in range(m):
-                            out[j + q] = k * lobe[q] if ok[q] else real(0)
+                            v = k * lobe[q]
+                            out[j + q] = v if ok[q] else real(0)
             not_units[task] = bad_here
         return int(not_units.sum())
 

@@ -143,6 +143,50 @@ def test_float32_directions_give_float32_close_to_float64(spec, params, rtol):
     np.testing.assert_allclose(single, double, rtol=rtol, atol=1e-6 * scale)
     below = (wi[:, 2] <= 0) | (wo[:, 2] <= 0)
     assert np.all(single[below] == 0)
+    if not model.compiled_eval:  # numpy models compute in float64 and cast
+        np.testing.assert_array_equal(single, double.astype(np.float32))
+
+
+SPECIAL = np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8], [-0.6, 0.0, 0.8], [0.0, 0.6, 0.8],
+                    [1.0, 0.0, 1e-6], [-1.0, 0.0, 1e-6], [0.0, 1.0, 1e-18], [0.0, -1.0, 1e-18],
+                    [1.0, 0.0, 1e-30], [-1.0, 0.0, 1e-30], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+@pytest.mark.parametrize("dist,mask", list(itertools.product(
+    ("beckmann", "ggx", "blinn", "gaussian"), ("v-cavity", "smith", "smith-correlated"))))
+@pytest.mark.parametrize("g1", ["exact", "walter2007"])
+def test_special_directions_in_both_precisions(dist, mask, g1):
+    """Along the normal (Λ's t = 0), mirror pairs, grazing down to 1e-30 and the horizon:
+    float32 agrees with float64 where f is representable in float32, and is finite
+    everywhere (0 where f overflows float32: directions within ~1e-19 of the horizon)."""
+    w = SPECIAL / np.linalg.norm(SPECIAL, axis=-1, keepdims=True)
+    wi, wo = np.repeat(w, len(w), 0), np.tile(w, (len(w), 1))
+    model = make_model("microfacet", {"distribution": dist, "masking": mask, "beckmann_g1": g1,
+                                      "fresnel": "conductor", "eta": [0.2, 0.5, 1.1],
+                                      "k": [3.0, 2.5, 2.2], "ks": 100.0, "alpha": 0.05})
+    double = model.eval(wi, wo)
+    single = model.eval(wi.astype(np.float32), wo.astype(np.float32))
+    assert np.all(np.isfinite(double)) and np.all(np.isfinite(single))
+    normal = (wi[:, 2] == 1) | (wo[:, 2] == 1)
+    assert np.all(double[normal & (wi[:, 2] > 0) & (wo[:, 2] > 0)] > 0)
+    fits = (np.abs(double) < 1e30) & (np.minimum(wi[:, 2], wo[:, 2]) > 1e-10)[:, None]
+    np.testing.assert_allclose(single[fits], double[fits], rtol=1e-4,
+                               atol=1e-6 * np.abs(double).max())
+
+
+def test_a_subclass_with_its_own_eval_is_checked_by_eval():
+    """compiled_eval is not inherited by a subclass that brings its own _eval."""
+    from brdfkit.models.ggx import GGXModel
+
+    class Flat(GGXModel):
+        def _eval(self, wi, wo, bands, p):
+            return np.full((*wi.shape[:-1], len(bands)), 0.5)
+
+    model = Flat()
+    assert not model.compiled_eval
+    assert np.all(model.eval([0.0, 0.6, -0.8], [0.0, 0.0, 1.0]) == 0)
+    with pytest.raises(BRDFKitError, match="wi must be unit vectors"):
+        model.eval([0.0, 0.0, 2.0], [0.0, 0.0, 1.0])
 
 
 def test_mixed_precision_is_float64():
