@@ -99,8 +99,9 @@ thread pool costs more than the work (about 1 ms a call on a loaded 2-core machi
 
 
 FAST_MATH = frozenset({"nsz", "contract", "afn", "reassoc"})
-"""LLVM fast-math flags a kernel may ask for: they let LLVM vectorize loops with selects
-(about 2x on the microfacet kernel) and fuse multiply-adds. Left out: "nnan" and "ninf",
+"""LLVM fast-math flags a kernel may ask for: they let LLVM fuse multiply-adds and
+reorder sums (8 % on the microfacet kernel: 6.1 against 6.6 ms, 10^6 pairs, float32
+RGB). Left out: "nnan" and "ninf",
 so NaN and inf keep their meaning (kernels test for them), and "arcp", with which LLVM
 turns float32 1/sqrt(t) and x/y into estimate-plus-Newton sequences that give NaN at
 t = 0 and t = inf (a direction along the normal)."""

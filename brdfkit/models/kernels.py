@@ -214,8 +214,8 @@ def _microfacet():
      beckmann_lambda_walter, v_cavity_g, smith_g, smith_correlated_g, schlick_reflectance,
      dielectric_rs_rp, conductor_reflectance) = _compiled_terms(numba)
     not_unit = _not_unit(numba)
-    U = np.uint64  # unsigned indices: numba then emits no negative-index wraparound, which
-    # keeps LLVM from vectorizing the strided loads (about 2x on the half-vector step)
+    U = np.uint64  # unsigned indices: with them numba emits no negative-index wraparound,
+    # which would keep LLVM from vectorizing the strided loads (2x on the half-vector step)
 
     @numba.njit(inline="always", cache=True)
     def half_vector(wi, wo, i, real):
