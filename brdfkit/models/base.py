@@ -42,10 +42,15 @@ class BRDFModel:
     that ``eval`` leaves those passes to it."""
 
     def __init_subclass__(cls, **kwargs):
-        """A subclass that brings its own ``_eval`` is not compiled unless it says so."""
+        """A class whose ``_eval`` comes from a more derived class (or mixin) than its
+        ``compiled_eval`` is not compiled: its own ``_eval`` has not said so."""
         super().__init_subclass__(**kwargs)
-        if "_eval" in vars(cls) and "compiled_eval" not in vars(cls):
-            cls.compiled_eval = False
+        cls.compiled_eval = cls.compiled_eval and cls._own("compiled_eval") <= cls._own("_eval")
+
+    @classmethod
+    def _own(cls, name: str) -> int:
+        """How far up the MRO ``name`` is defined (0: in cls itself)."""
+        return next(i for i, k in enumerate(cls.__mro__) if name in vars(k))
 
     def __init__(self, params: Mapping | None = None, **values):
         self.params = Parameters(self.specs())
@@ -201,7 +206,8 @@ class Sum(BRDFModel):
             for i, n in enumerate(names)
         ]
         self.reciprocal = all(c.reciprocal for c in self.components)
-        self.compiled_eval = all(c.compiled_eval for c in self.components)
+        self.compiled_eval = (type(self)._eval is Sum._eval  # a subclass's own _eval is not
+                              and all(c.compiled_eval for c in self.components))
         self.energy_conserving = all(c.energy_conserving for c in self.components)
         self.energy_note = "when the lobes' albedos sum to at most 1"
         super().__init__()

@@ -91,8 +91,9 @@ def _blinn_phong():
                 lobe = power(cos_h, n, real) if cos_h > real(0) else real(0)
                 above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
                 bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-                for c in range(nb):
-                    out[p * nb + c] = diffuse[c] + specular[c] * lobe if above else real(0)
+                for c in range(nb):  # (a huge ks times lobe 0 is 0, not inf * 0)
+                    spec = specular[c] * lobe if lobe > real(0) else real(0)
+                    out[p * nb + c] = diffuse[c] + spec if above else real(0)
             not_units[task] = bad
         return int(not_units.sum())
 
@@ -146,9 +147,9 @@ def microfacet(wi, wo, d, masking: str, fresnel_kind: str, ks, fa, fb, nb: int) 
     :data:`MASKING_CODES`; ``fresnel_kind`` one of :data:`FRESNEL_CODES` with its
     inputs ``fa``, ``fb`` (schlick: f0; dielectric: η; conductor: n, k), each
     broadcasting to (nb,), checked by the caller. 0 where wi·h <= 0 or either direction
-    is at or below the horizon, and where f is not finite at this precision (directions
-    within ~1e-19 of the horizon in float32, ~1e-150 in float64, where 1/(cos θi cos θo)
-    overflows).
+    is at or below the horizon, and where a factor of f overflows at this precision
+    (directions within ~1e-19 of the horizon in float32, ~1e-150 in float64: 1/(cos θi
+    cos θo) or α² tan² θ).
     """
     real = wi.dtype.type
     kind = DISTRIBUTION_CODES[d.name]
@@ -241,7 +242,7 @@ def _microfacet():
         n, nb = U(wi.shape[0] // 3), U(ks.shape[0])
         iau, iav = real(1) / au, real(1) / av
         d_scale = iau * iav
-        k_bound = real(2) * np.abs(ks).max() if nb else real(0)  # bounds |ks F| with F <= 1
+        k_bound = real(2) * np.abs(ks).max() if nb else real(0)  # |ks F|: |F| <= 1.5
         tasks = (n + U(BLOCK - 1)) // U(BLOCK)
         not_units = np.zeros(tasks, real)  # per task: a prange reduction here trips numba
         for task in numba.prange(tasks):
@@ -276,10 +277,10 @@ def _microfacet():
                         lobe[q] *= d_scale * beckmann_d(hx[q] * iau, hy[q] * iav, hz[q], real)
                 elif kind == 2:
                     for q in range(m):
-                        lobe[q] *= blinn_d(hz[q], c0, real)
+                        lobe[q] *= blinn_d(hx[q], hy[q], hz[q], c0, real)
                 else:
                     for q in range(m):
-                        lobe[q] *= gaussian_d(hz[q], c0, c1, real)
+                        lobe[q] *= gaussian_d(hx[q], hy[q], hz[q], c0, c1, real)
                 if g_kind == 0:  # G
                     for q in range(m):
                         lobe[q] *= v_cavity_g(hz[q], cos_d[q], g_i[q], g_o[q], real)
@@ -301,7 +302,8 @@ def _microfacet():
                     else:
                         for q in range(m):
                             lobe[q] *= smith_correlated_g(g_i[q], g_o[q], real)
-                for q in range(m):  # f finite (F <= 1); count the directions not unit vectors
+                for q in range(m):  # f finite (|F| <= 1.5: a projected f0 may pass 1); count
+                    # the directions that are not unit vectors
                     ok[q] = ok[q] & (abs(lobe[q]) * k_bound < real(np.inf))
                     bad_here += bad[q]
                 for b in range(nb):  # ks F on each band, into that band's row of out
@@ -331,4 +333,4 @@ def _microfacet():
             not_units[task] = bad_here
         return int(not_units.sum())
 
-    return jit_by_size(kernel, FAST_MATH, rows=3)
+    return jit_by_size(kernel, FAST_MATH - {"reassoc"}, rows=3)  # see FAST_MATH

@@ -81,14 +81,18 @@ def beckmann_d(x, y, z, real=np.float64):
     return np.exp(-(x * x + y * y) / z2) / (real(np.pi) * z2 * z2)
 
 
-def blinn_d(z, exponent, real=np.float64):
-    """(n + 2)/(2π) z^n."""
-    return (exponent + real(2)) * real(0.5 / np.pi) * z**exponent
+def blinn_d(x, y, z, exponent, real=np.float64):
+    """(n + 2)/(2π) cos^n θh of a unit h = (x, y, z), z > 0, with ln cos θh =
+    log1p(-sin²θh)/2 from x² + y², so that a sharp lobe (n = 2/α² - 2) does not amplify
+    the rounding of z near 1."""
+    return (exponent + real(2)) * real(0.5 / np.pi) * np.exp(
+        exponent * real(0.5) * np.log1p(-(x * x + y * y)))
 
 
-def gaussian_d(z, m, norm, real=np.float64):
-    """C exp(-(θh/m)²), C = ``norm``."""
-    t = np.arccos(np.minimum(z, real(1))) / m
+def gaussian_d(x, y, z, m, norm, real=np.float64):
+    """C exp(-(θh/m)²), C = ``norm``, of a unit h = (x, y, z), with θh = atan2(sin, cos)
+    (accurate near θh = 0, where arccos(z) is not)."""
+    t = np.arctan2(np.sqrt(x * x + y * y), z) / m
     return norm * np.exp(-t * t)
 
 
@@ -320,9 +324,10 @@ class Blinn(_AngleLobe):
         return cls(np.sqrt(2.0 / (n + 2.0)), g1=g1)
 
     def D(self, h):
-        z = np.maximum(np.asarray(h, dtype=np.float64)[..., 2], 0.0)
-        with np.errstate(divide="ignore"):
-            return np.where(z > 0, blinn_d(z, self.exponent), 0.0)
+        h = np.asarray(h, dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            d = blinn_d(h[..., 0], h[..., 1], h[..., 2], self.exponent)
+        return np.where(h[..., 2] > 0, d, 0.0)
 
     def _theta_from_cdf(self, u):
         # P(cos θ >= c) = 1 - c^{n+2}, so cos θ = (1 - u)^{1/(n+2)}.
@@ -348,8 +353,9 @@ class Gaussian(_AngleLobe):
         return m * dawsn(m) - m * 0.5 * SQRT_PI * tail
 
     def D(self, h):
-        z = np.asarray(h, dtype=np.float64)[..., 2]
-        return np.where(z > 0, gaussian_d(np.maximum(z, 0.0), self.m, self.norm), 0.0)
+        h = np.asarray(h, dtype=np.float64)
+        d = gaussian_d(h[..., 0], h[..., 1], h[..., 2], self.m, self.norm)
+        return np.where(h[..., 2] > 0, d, 0.0)
 
     def _theta_from_cdf(self, u):
         """Invert the closed-form CDF: a tabulated guess, then Newton kept inside its cell."""

@@ -67,7 +67,9 @@ def dielectric_rs_rp(c, eta, real=np.float64):
 def conductor_reflectance(c, n, k, real=np.float64):
     """(Rs + Rp) / 2 for η = n + ik (pbrt-v3 ``FrConductor``), with its two quotients
     Rs = (t1 - t2)/(t1 + t2) and Rp = Rs (t3 - t4)/(t3 + t4) taken as one:
-    (Rs + Rp)/2 = Rs t3/(t3 + t4)."""
+    (Rs + Rp)/2 = Rs t3/(t3 + t4). c is kept above 1.1e-19 so that c² stays a normal
+    float32 (else η = 1 at grazing incidence is 0/0); F changes there by under 1e-18."""
+    c = np.maximum(c, real(1.1e-19))
     c2 = c * c
     s2 = real(1) - c2
     n2 = n * n

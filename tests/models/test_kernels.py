@@ -155,18 +155,23 @@ SPECIAL = np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8], [-0.6, 0.0, 0.8], [0.0, 0.
 @pytest.mark.parametrize("dist,mask", list(itertools.product(
     ("beckmann", "ggx", "blinn", "gaussian"), ("v-cavity", "smith", "smith-correlated"))))
 @pytest.mark.parametrize("g1", ["exact", "walter2007"])
-def test_special_directions_in_both_precisions(dist, mask, g1):
-    """Along the normal (Λ's t = 0), mirror pairs, grazing down to 1e-30 and the horizon:
-    float32 agrees with float64 where f is representable in float32, and is finite
-    everywhere (0 where f overflows float32: directions within ~1e-19 of the horizon)."""
+@pytest.mark.parametrize("alpha", [0.05, 0.3])
+def test_special_directions_in_both_precisions(dist, mask, g1, alpha):
+    """Along the normal (Λ's t = 0), mirror pairs, grazing down to 1e-30 and the horizon,
+    ks at its bound 100: float32 agrees with float64 where f is representable in float32,
+    and is finite everywhere (0 where a factor of f overflows float32: directions within
+    ~1e-19 of the horizon); a conductor with η = 1 (F = 0/0 at grazing if unguarded) too."""
     w = SPECIAL / np.linalg.norm(SPECIAL, axis=-1, keepdims=True)
     wi, wo = np.repeat(w, len(w), 0), np.tile(w, (len(w), 1))
-    model = make_model("microfacet", {"distribution": dist, "masking": mask, "beckmann_g1": g1,
-                                      "fresnel": "conductor", "eta": [0.2, 0.5, 1.1],
-                                      "k": [3.0, 2.5, 2.2], "ks": 100.0, "alpha": 0.05})
+    params = {"distribution": dist, "masking": mask, "beckmann_g1": g1, "fresnel": "conductor",
+              "eta": [0.2, 0.5, 1.1], "k": [3.0, 2.5, 2.2], "ks": 100.0, "alpha": alpha}
+    model = make_model("microfacet", params)
     double = model.eval(wi, wo)
     single = model.eval(wi.astype(np.float32), wo.astype(np.float32))
     assert np.all(np.isfinite(double)) and np.all(np.isfinite(single))
+    unit_index = make_model("microfacet", {**params, "eta": 1.0, "k": 0.0})
+    for dtype in (np.float32, np.float64):
+        assert np.all(np.isfinite(unit_index.eval(wi.astype(dtype), wo.astype(dtype))))
     normal = (wi[:, 2] == 1) | (wo[:, 2] == 1)
     assert np.all(double[normal & (wi[:, 2] > 0) & (wo[:, 2] > 0)] > 0)
     fits = (np.abs(double) < 1e30) & (np.minimum(wi[:, 2], wo[:, 2]) > 1e-10)[:, None]
@@ -175,18 +180,65 @@ def test_special_directions_in_both_precisions(dist, mask, g1):
 
 
 def test_a_subclass_with_its_own_eval_is_checked_by_eval():
-    """compiled_eval is not inherited by a subclass that brings its own _eval."""
+    """compiled_eval is not inherited by a subclass (or a mixin, or a Sum subclass) that
+    brings its own _eval."""
+    from brdfkit.models import Sum
     from brdfkit.models.ggx import GGXModel
 
-    class Flat(GGXModel):
-        def _eval(self, wi, wo, bands, p):
-            return np.full((*wi.shape[:-1], len(bands)), 0.5)
+    def flat(self, wi, wo, bands, p):
+        return np.full((*wi.shape[:-1], len(bands)), 0.5)
 
-    model = Flat()
-    assert not model.compiled_eval
-    assert np.all(model.eval([0.0, 0.6, -0.8], [0.0, 0.0, 1.0]) == 0)
-    with pytest.raises(BRDFKitError, match="wi must be unit vectors"):
-        model.eval([0.0, 0.0, 2.0], [0.0, 0.0, 1.0])
+    class Flat(GGXModel):
+        _eval = flat
+
+    class Mixin:
+        _eval = flat
+
+    class Mixed(Mixin, GGXModel):
+        pass
+
+    class Average(Sum):
+        _eval = flat
+
+    models = [Flat(), Mixed(), Average([make_model("ggx"), make_model("blinn-phong")])]
+    for model in models:
+        assert not model.compiled_eval
+        assert np.all(model.eval([0.0, 0.6, -0.8], [0.0, 0.0, 1.0]) == 0)
+        with pytest.raises(BRDFKitError, match="wi must be unit vectors"):
+            model.eval([0.0, 0.0, 2.0], [0.0, 0.0, 1.0])
+    assert make_model("ggx+blinn-phong").compiled_eval
+
+
+@pytest.mark.parametrize("spec,params", [
+    ("torrance-sparrow", {"m": 1e-3}), ("torrance-sparrow", {"m": 1e-2}),
+    ("microfacet", {"distribution": "blinn", "alpha": 1e-3}),
+    ("microfacet", {"distribution": "gaussian", "alpha": 1e-3}),
+    ("microfacet", {"distribution": "beckmann", "alpha": 1e-3}),
+    ("ggx", {"alpha": 1e-3}),
+])
+def test_sharp_lobes_in_float32(spec, params):
+    """Near-specular pairs of a lobe at the smallest roughness: D is computed from the
+    half vector's x, y (sin θh), not from cos θh, so float32 stays within 1e-4 of float64
+    on the same directions."""
+    rng = np.random.default_rng(4)
+    wo = random_dirs(rng, (4000,))
+    wo[:, 2] = np.abs(wo[:, 2]) + 0.05
+    wo /= np.linalg.norm(wo, axis=-1, keepdims=True)
+    wi = wo * [-1, -1, 1] + rng.normal(0, 2e-3, (4000, 3))
+    wi = (wi / np.linalg.norm(wi, axis=-1, keepdims=True)).astype(np.float32)
+    wo = wo.astype(np.float32)
+    model = make_model(spec, params)
+    double = model.eval(wi.astype(np.float64), wo.astype(np.float64))
+    single = model.eval(wi, wo)
+    assert np.count_nonzero(double[:, 0] > 1e-3 * double.max()) > 100
+    np.testing.assert_allclose(single, double, rtol=1e-4, atol=1e-6 * np.abs(double).max())
+
+
+def test_blinn_phong_huge_specular_scale_is_zero_off_the_lobe():
+    model = make_model("blinn-phong", {"n": 1e6, "ks": 1e35, "kd": 0.3})
+    wi = np.array([[0.6, 0.0, 0.8]], np.float32)
+    wo = np.array([[0.0, 0.6, 0.8]], np.float32)
+    np.testing.assert_allclose(model.eval(wi, wo), 0.3 / np.pi, rtol=1e-6)
 
 
 def test_mixed_precision_is_float64():
