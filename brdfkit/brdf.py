@@ -99,9 +99,9 @@ thread pool costs more than the work (about 1 ms a call on a loaded 2-core machi
 
 
 FAST_MATH = frozenset({"nsz", "contract", "afn", "reassoc"})
-"""LLVM fast-math flags a kernel may ask for: fused multiply-adds and reordering (8 % on
-the microfacet kernel). Left out: "nnan" and "ninf", so NaN and inf keep their meaning
-(kernels test for them), and "arcp", with which LLVM turns float32 1/sqrt(t) into an
+"""LLVM fast-math flags a kernel may ask for: fused multiply-adds and reordering. Left
+out: "nnan" and "ninf", so NaN and inf keep their meaning (kernels test for them), and
+"arcp", with which LLVM turns float32 1/sqrt(t) into an
 estimate-plus-Newton sequence that gives NaN at t = 0 and t = inf (a direction along the
 normal). The microfacet kernel also leaves out "reassoc": regrouping ks F D G lets an
 intermediate product overflow float32 where f itself does not."""
