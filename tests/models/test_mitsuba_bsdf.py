@@ -66,6 +66,12 @@ def mitsuba_values(variant, dist, au, av, eta, k, wi, wo):
     bsdf = mi.load_dict({"type": "roughconductor", "distribution": dist, "alpha_u": float(au),
                          "alpha_v": float(av), "eta": spec(eta), "k": spec(k),
                          "sample_visible": True})
+    return mitsuba_eval(bsdf, spectral, wi, wo)
+
+
+def mitsuba_eval(bsdf, spectral, wi, wo):
+    """(f cos θi (PAIRS, nb), pdf (PAIRS,)) of a loaded Mitsuba BSDF, pair by pair, at
+    the test wavelengths in the spectral variants."""
     ctx = mi.BSDFContext()
     si = mi.SurfaceInteraction3f()
     si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
@@ -134,16 +140,8 @@ def test_diffuse_against_lambert(variant):
     bsdf = mi.load_dict({"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.3] * 3}}
                         if not spectral else {"type": "diffuse", "reflectance": 0.3})
     (_, wi, wo), = cases(13, True)[:1]
-    ctx, si = mi.BSDFContext(), mi.SurfaceInteraction3f()
-    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
-    if spectral:
-        si.wavelengths = mi.Spectrum(list(WAVELENGTHS))
-    ref, ref_pdf = [], []
-    for a, b in zip(wi, wo, strict=True):
-        si.wi = mi.Vector3f(b)
-        ref.append(list(bsdf.eval(ctx, si, mi.Vector3f(a))))
-        ref_pdf.append(bsdf.pdf(ctx, si, mi.Vector3f(a)))
+    ref, ref_pdf = mitsuba_eval(bsdf, spectral, wi, wo)
     model = make_model("lambert", {"albedo": 0.3})
     bands = Bands.wavelengths(WAVELENGTHS) if spectral else Bands.rgb()
-    np.testing.assert_allclose(model.eval(wi, wo, bands) * wi[:, 2:3], np.array(ref), rtol=1e-5)
-    np.testing.assert_allclose(model.pdf(wi, wo), np.array(ref_pdf), rtol=1e-5)
+    np.testing.assert_allclose(model.eval(wi, wo, bands) * wi[:, 2:3], ref, rtol=1e-5)
+    np.testing.assert_allclose(model.pdf(wi, wo), ref_pdf, rtol=1e-5)
