@@ -8,13 +8,23 @@ line, reports and JSON files all read that one declaration.
 A scalar parameter holds a float; a spectral one a
 :class:`~brdfkit.spectral.Spectrum` (scalar, RGB, spectrum or material
 name); a categorical one a string from ``choices``.
+
+A fit reads each value's state with lmfit's semantics (``Parameter.set(value=,
+vary=, min=, max=, expr=)``): whether it varies, its fit bounds (inside the
+declared ones), and a tie by expression (``alpha_v = alpha_u``): a tied
+parameter is not an optimizer entry; its value is the expression of the
+others', evaluated after every change (:meth:`Parameters.apply_ties`).
+Expressions take numbers, parameter names (dotted names of a sum's components
+included), ``+ - * / **``, unary minus and ``sqrt exp log abs``.
 """
 
 from __future__ import annotations
 
+import ast
 import json
 import math
-from collections.abc import Iterable, Mapping
+import re
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -103,22 +113,52 @@ class ParameterSpec:
 
 @dataclass
 class Parameter:
-    """A parameter's value, whether it varies in a fit, and its (fit) bounds."""
+    """A parameter's value, whether it varies in a fit, its (fit) bounds and its tie."""
 
     spec: ParameterSpec
     value: object
     vary: bool = True
     bounds: tuple[float, float] = field(default=(-math.inf, math.inf))
     stderr: object = None
+    expr: str | None = None
+    """A tie: the value is this expression of other parameters (not an optimizer entry)."""
 
     @property
     def size(self) -> int:
-        """How many optimizer entries this parameter takes (0 when fixed)."""
-        if not self.vary or self.spec.categorical:
+        """How many optimizer entries this parameter takes (0 when fixed or tied)."""
+        if not self.vary or self.spec.categorical or self.expr:
             return 0
         if isinstance(self.value, Spectrum):
             return 0 if self.value.is_material else len(self.value.values)
         return 1
+
+    def set(self, value=None, vary: bool | None = None, min: float | None = None,  # noqa: A002
+            max: float | None = None, expr: str | None = None) -> Parameter:  # noqa: A002
+        """Change what is given, as lmfit's ``Parameter.set`` does: a start ``value``,
+        whether it ``vary``s, fit bounds ``min``/``max`` (inside the declared bounds),
+        a tie ``expr`` (``""`` removes the tie). Returns self."""
+        name = self.spec.name
+        if self.spec.categorical and (vary or min is not None or max is not None or expr):
+            raise BRDFKitError(f"parameter {name} is a setting ({', '.join(self.spec.choices)}); "
+                               "it can be set, not fitted, bounded or tied")
+        if value is not None:
+            self.value = self.spec.coerce(value)
+        if vary is not None:
+            self.vary = bool(vary)
+        lo, hi = self.bounds
+        lo = lo if min is None else float(min)
+        hi = hi if max is None else float(max)
+        if min is not None or max is not None:
+            declared = self.spec.bounds
+            if not lo <= hi:
+                raise BRDFKitError(f"parameter {name}: bounds {lo:g}:{hi:g} are empty")
+            if lo < declared[0] or hi > declared[1]:
+                raise BRDFKitError(f"parameter {name}: bounds {lo:g}:{hi:g} leave its declared "
+                                   f"range [{declared[0]:g}, {declared[1]:g}]")
+            self.bounds = (lo, hi)
+        if expr is not None:
+            self.expr = expr.strip() or None
+        return self
 
 
 class Parameters(Mapping):
@@ -150,6 +190,21 @@ class Parameters(Mapping):
         p = self.parameter(name)
         p.value = p.spec.coerce(value)
 
+    def set(self, name: str, **changes) -> Parameters:
+        """``parameter(name).set(**changes)``, then the ties are checked and applied; on an
+        error nothing changes."""
+        p = self.parameter(name)
+        before = (p.value, p.vary, p.bounds, p.expr)
+        try:
+            p.set(**changes)
+            if changes.get("expr"):
+                self._check_ties()
+            self.apply_ties()
+        except BRDFKitError:
+            p.value, p.vary, p.bounds, p.expr = before
+            raise
+        return self
+
     def parameter(self, name: str) -> Parameter:
         try:
             return self._items[name]
@@ -165,8 +220,72 @@ class Parameters(Mapping):
         other = Parameters(self.specs)
         for name, p in self._items.items():
             q = other._items[name]
-            q.value, q.vary, q.bounds, q.stderr = p.value, p.vary, p.bounds, p.stderr
+            q.value, q.vary, q.bounds, q.stderr, q.expr = (p.value, p.vary, p.bounds,
+                                                           p.stderr, p.expr)
         return other
+
+    # ties -------------------------------------------------------------------
+    def tied(self) -> list[Parameter]:
+        return [p for p in self._items.values() if p.expr]
+
+    def _check_ties(self) -> None:
+        """Every tie names known numeric parameters, parses, and no tie depends on itself."""
+        for p in self.tied():
+            for name in _expression_names(p.expr, self._items):
+                if self._items[name].spec.categorical:
+                    raise BRDFKitError(f"tie {p.spec.name} = {p.expr}: {name} is a setting, "
+                                       "not a number")
+        self._tie_order()
+
+    def _tie_order(self) -> list[Parameter]:
+        """The tied parameters, each after those its expression reads."""
+        order, state = [], {}
+
+        def visit(p, path):
+            if state.get(p.spec.name) == "done":
+                return
+            if state.get(p.spec.name) == "open":
+                raise BRDFKitError("ties form a cycle: " + " -> ".join([*path, p.spec.name]))
+            state[p.spec.name] = "open"
+            for name in _expression_names(p.expr, self._items):
+                q = self._items[name]
+                if q.expr:
+                    visit(q, [*path, p.spec.name])
+            state[p.spec.name] = "done"
+            order.append(p)
+
+        for p in self.tied():
+            visit(p, [])
+        return order
+
+    def apply_ties(self) -> Parameters:
+        """Set each tied parameter to its expression of the current values."""
+        for p in self._tie_order():
+            names = _expression_names(p.expr, self._items)
+            env = {n: np.atleast_1d(np.asarray(_numbers(self._items[n].value), float))
+                   for n in names}
+            result = np.atleast_1d(_evaluate(p.expr, env, self._items))
+            p.value = self._tied_value(p, result, [self._items[n].value for n in names])
+        return self
+
+    @staticmethod
+    def _tied_value(p: Parameter, result: np.ndarray, sources: list):
+        """The tie's result in the form of ``p``'s value (a spectrum keeps a kind)."""
+        if not isinstance(p.value, Spectrum):
+            if result.size != 1:
+                raise BRDFKitError(f"tie {p.spec.name} = {p.expr} gives {result.size} values; "
+                                   f"{p.spec.name} takes one")
+            return p.spec.coerce(float(result[0]))
+        like = next((v for v in [p.value, *sources] if isinstance(v, Spectrum)
+                     and not v.is_material and len(v.values) == result.size), None)
+        if like is None:
+            if result.size != 1:
+                raise BRDFKitError(f"tie {p.spec.name} = {p.expr} gives {result.size} values, "
+                                   f"which fit no spectrum it reads")
+            like, result = p.value, np.full(len(p.value.values), result[0])
+        value = replace(like, values=tuple(float(v) for v in result))
+        p.spec._check_range(np.asarray(value.values))
+        return value
 
     # optimizer vectors ----------------------------------------------------
     def varying(self) -> list[Parameter]:
@@ -205,18 +324,19 @@ class Parameters(Mapping):
         for p in self.varying():
             chunk = x[i:i + p.size]
             i += p.size
-            values = np.exp(chunk) if p.spec.log else chunk
+            values = _snap(np.exp(chunk) if p.spec.log else chunk, p.spec.bounds)
             q = out._items[p.spec.name]
             # a spectrum keeps its kind (constant, RGB and its upsampling, grid)
             q.value = replace(p.value, values=tuple(float(v) for v in values)) \
                 if isinstance(p.value, Spectrum) else float(values[0])
-        return out
+        return out.apply_ties()
 
     # JSON -----------------------------------------------------------------
     def to_dict(self) -> dict:
         return {
             name: {"value": _to_json(p.value), "vary": p.vary,
                    "bounds": [_finite_or_none(b) for b in p.bounds],
+                   **({"expr": p.expr} if p.expr else {}),
                    **({"stderr": _to_json(p.stderr)} if p.stderr is not None else {})}
             for name, p in self._items.items()
         }
@@ -232,6 +352,8 @@ class Parameters(Mapping):
                 b = entry["bounds"]
                 p.bounds = (-math.inf if b[0] is None else b[0], math.inf if b[1] is None else b[1])
             p.stderr = entry.get("stderr")
+            p.expr = entry.get("expr") or None
+        self._check_ties()
         return self
 
     def to_json(self) -> str:
@@ -240,6 +362,17 @@ class Parameters(Mapping):
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={v}" for k, v in self.items())
         return f"Parameters({inner})"
+
+
+def _snap(values: np.ndarray, bounds) -> np.ndarray:
+    """Values a rounding outside a declared bound (exp(log(hi)) > hi) put on it; others
+    as they are (the search for linear parameters probes values outside on purpose)."""
+    out = np.array(values, dtype=np.float64)
+    for b in bounds:
+        if math.isfinite(b):
+            near = np.abs(out - b) <= 1e-12 * max(1.0, abs(b))
+            out[near] = b
+    return out
 
 
 def _numbers(value) -> np.ndarray | float:
@@ -262,3 +395,82 @@ def _to_json(value):
 
 def _finite_or_none(x: float):
     return x if math.isfinite(x) else None
+
+
+# tie expressions ------------------------------------------------------------
+_FUNCTIONS = {"sqrt": np.sqrt, "exp": np.exp, "log": np.log, "abs": np.abs}
+_OPERATORS = {ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,
+              ast.Div: np.divide, ast.Pow: np.power}
+_NAME = re.compile(r"(?<![\w.])[A-Za-z_][A-Za-z0-9_.]*")
+
+
+def _placeholders(expr: str, known: Mapping) -> tuple[str, dict[str, str]]:
+    """``expr`` with each parameter name replaced by ``_pN`` (dotted names parse as one),
+    and the map placeholder -> name; an unknown name is an error."""
+    mapping: dict[str, str] = {}
+
+    def sub(m):
+        word = m.group(0)
+        if word in _FUNCTIONS:
+            return word
+        if word not in known:
+            raise BRDFKitError(f"tie expression {expr!r}: unknown parameter {word!r}; known: "
+                               f"{', '.join(known)}")
+        key = next((k for k, v in mapping.items() if v == word), f"_p{len(mapping)}")
+        mapping[key] = word
+        return key
+    return _NAME.sub(sub, expr), mapping
+
+
+def _parse(expr: str, known: Mapping):
+    text, mapping = _placeholders(expr, known)
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError:
+        raise BRDFKitError(f"tie expression {expr!r} does not parse") from None
+    for node in ast.walk(tree):
+        ok = isinstance(node, (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Name, ast.Load,
+                               ast.USub, ast.UAdd, ast.Call, *_OPERATORS)) or (
+            isinstance(node, ast.Constant) and isinstance(node.value, int | float))
+        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name)
+                                               and node.func.id in _FUNCTIONS
+                                               and len(node.args) == 1 and not node.keywords):
+            ok = False
+        if not ok:
+            raise BRDFKitError(f"tie expression {expr!r}: only numbers, parameter names, "
+                               f"+ - * / **, and {', '.join(_FUNCTIONS)} are allowed")
+    return tree, mapping
+
+
+def _expression_names(expr: str, known: Mapping) -> list[str]:
+    """The parameter names ``expr`` reads."""
+    return list(dict.fromkeys(_parse(expr, known)[1].values()))
+
+
+def _evaluate(expr: str, env: Mapping[str, np.ndarray], known: Mapping) -> np.ndarray:
+    tree, mapping = _parse(expr, known)
+
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant):
+            return np.asarray(float(node.value))
+        if isinstance(node, ast.Name):
+            return env[mapping[node.id]]
+        if isinstance(node, ast.UnaryOp):
+            return -ev(node.operand) if isinstance(node.op, ast.USub) else ev(node.operand)
+        if isinstance(node, ast.Call):
+            return _FUNCTIONS[node.func.id](ev(node.args[0]))
+        return _OPERATORS[type(node.op)](ev(node.left), ev(node.right))
+    with np.errstate(all="ignore"):
+        out = np.asarray(ev(tree), dtype=np.float64)
+    if not np.all(np.isfinite(out)):
+        raise BRDFKitError(f"tie expression {expr!r} is not finite at the current values")
+    return out
+
+
+def resolve_expression(expr: str, resolve: Callable[[str], str]) -> str:
+    """``expr`` with each name replaced by ``resolve(name)`` (a sum's bare names made
+    full, e.g. ``alpha_x`` -> ``ward.alpha_x``); function names stay."""
+    return _NAME.sub(lambda m: m.group(0) if m.group(0) in _FUNCTIONS else resolve(m.group(0)),
+                     expr)

@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear, nnls
+from scipy.optimize import lsq_linear, minimize, nnls
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.params import Parameters
@@ -38,6 +38,8 @@ from brdfkit.spectral.quantity import Spectrum
 INF_SPAN = 1e3
 LOG_INF_SPAN = math.log(1e4)
 PROBE = 256
+PENALTY = 1e3
+"""Loss factor 1 + PENALTY (max a − 1) of an infeasible point with no linear entry."""
 
 
 @dataclass(frozen=True)
@@ -86,52 +88,107 @@ class Objective:
     """loss(z) for the optimizer's vector z (the non-linear entries); see the module doc."""
 
     def __init__(self, model, params: Parameters, loss, probe_data, linear: bool = True,
-                 seed: int = 0):
+                 seed: int = 0, constraint=None):
         self.model, self.params, self.loss = model, params, loss
         self.bands = probe_data.bands
         self.x0, self.lo, self.hi = fit_bounds(params)
         self.names = params.vector_names()
         self.nfev = 0
         self.evals = 0
+        self.constraint = constraint
+        """An ``AlbedoQuadrature`` (brdfkit.fitting.constraints): a ≤ 1 is imposed."""
         rng = np.random.default_rng(seed)
         self.linear: list[LinearParam] = []
         self.zero_offset = False
-        if linear and loss.affine:
+        self.solve_linear = linear and loss.affine
+        if linear and (loss.affine or constraint is not None):
             self._detect_linear(probe_data, rng)
-        lin = np.concatenate([lp.index for lp in self.linear]) if self.linear else np.zeros(0, int)
+        lin = (np.concatenate([lp.index for lp in self.linear])
+               if self.linear and self.solve_linear else np.zeros(0, int))
         self.nl_index = np.setdiff1d(np.arange(len(self.x0)), lin)
         self._weights = {}
+        self.violation = 0.0
 
     # evaluation --------------------------------------------------------------
     def eval(self, x, data) -> np.ndarray:
+        """The model's values on ``data`` as its ``evaluate`` gives them (``FitData``: bin
+        averages for a binned table), or at the directions of a set without one (the
+        linear-parameter probe)."""
         self.evals += 1  # a compiled kernel picks one thread for a small set (brdfkit.parallel)
-        return self.model.eval(data.wi, data.wo, self.bands, params=self.params.from_vector(x))
+        params = self.params.from_vector(x)
+
+        def values(wi, wo):
+            return self.model.eval(wi, wo, self.bands, params=params)
+        return data.evaluate(values)
 
     def full_vector(self, z, data) -> tuple[np.ndarray, np.ndarray]:
-        """(x, f): the full vector for non-linear entries z, with the linear ones solved."""
+        """(x, f): the full vector for non-linear entries z, with the linear ones solved
+        (under the albedo constraint, if any: module doc of ``constraints``)."""
         x = self.x0.copy()
         x[self.nl_index] = z
-        if not self.linear:
-            return x, self.eval(x, data)
-        for lp in self.linear:
-            x[lp.index] = 0.0
-        f0 = 0.0 if self.zero_offset else self.eval(x, data)
+        self.violation = 0.0
+        if not (self.linear and self.solve_linear):
+            return self._feasible(x, data)
+        zero = self._at(x, self.linear, 0.0)
+        f0 = 0.0 if self.zero_offset else self.eval(zero, data)
         basis = np.empty((len(self.linear), len(self.bands), data.n))  # (J, nb, n): BLAS rows
         for j, lp in enumerate(self.linear):
-            xj = x.copy()
+            xj = zero.copy()
             xj[lp.index] = 1.0
             basis[j] = (self.eval(xj, data) - f0).T
         target = np.ascontiguousarray((data.r - f0).T)
         coef = self._solve(basis, target, self._weight(data))
-        f = f0 + np.einsum("jcs,jc->cs", basis, coef).T
+        self._fill(x, coef)
+        if self.constraint is not None and self._albedo(x).max() > self.constraint.limit:
+            coef = self._solve(basis, target, self._weight(data), self._albedo_basis(zero))
+            self._fill(x, coef)
+        return x, f0 + np.einsum("jcs,jc->cs", basis, coef).T
+
+    def _fill(self, x, coef) -> None:
         for lp, c in zip(self.linear, coef, strict=True):
             x[lp.index] = c if lp.per_band else c[:1]
-        return x, f
+
+    def _albedo(self, x) -> np.ndarray:
+        """a (K, nb) at the constraint's incidences for the full vector x."""
+        return self.constraint.albedo(self.eval(x, self.constraint))
+
+    def _albedo_basis(self, zero):
+        """(A (J, K, nb), a0 (K, nb)): the albedo of each linear parameter's response and
+        of the rest, at the constraint's incidences; None without a constraint."""
+        if self.constraint is None:
+            return None
+        q = self.constraint
+        a0 = 0.0 if self.zero_offset else q.albedo(self.eval(zero, q))
+        out = np.empty((len(self.linear), len(q.incidences), len(self.bands)))
+        for j, lp in enumerate(self.linear):
+            xj = zero.copy()
+            xj[lp.index] = 1.0
+            out[j] = q.albedo(self.eval(xj, q)) - a0
+        return out, np.broadcast_to(a0, out.shape[1:])
+
+    def _feasible(self, x, data):
+        """(x, f) with the linear entries scaled down until a ≤ 1 (the loss is not affine
+        or nothing is solved); with no linear entry, ``violation`` records max a − 1."""
+        if self.constraint is not None:
+            q = self.constraint
+            a, limit = self._albedo(x), q.limit
+            if a.max() > limit:
+                if not self.linear:
+                    self.violation = float(a.max() - limit)
+                else:
+                    zero = self._at(x, self.linear, 0.0)
+                    a0 = 0.0 if self.zero_offset else q.albedo(self.eval(zero, q))
+                    with np.errstate(all="ignore"):
+                        s = np.where(a - a0 > 0, (limit - a0) / (a - a0), np.inf).min()
+                    for lp in self.linear:
+                        x[lp.index] *= max(min(s, 1.0), 0.0)
+        return x, self.eval(x, data)
 
     def __call__(self, z, data) -> float:
         self.nfev += 1
         _, f = self.full_vector(z, data)
         value = self.loss.value(f, data.r, data.cos_i, data.cos_o, data.w_hat, data.channels)
+        value *= 1.0 + PENALTY * self.violation
         return value if math.isfinite(value) else 1e300
 
     def _weight(self, data) -> np.ndarray:
@@ -143,9 +200,10 @@ class Objective:
             self._weights = {key: np.ascontiguousarray(w.T)}
         return self._weights[key]
 
-    def _solve(self, basis, target, weight) -> np.ndarray:
+    def _solve(self, basis, target, weight, albedo=None) -> np.ndarray:
         """Per-band coefficients (J, nb) minimizing Σ W (Σ_j c_j B_j − t)² under the bounds;
-        ``basis`` (J, nb, n), ``target`` and ``weight`` (nb, n)."""
+        ``basis`` (J, nb, n), ``target`` and ``weight`` (nb, n); ``albedo`` (A, a0) of
+        :meth:`_albedo_basis` adds Σ_j c_j A_j + a0 ≤ 1 per incidence and band."""
         nj, nb, _ = basis.shape
         gram = np.empty((nj, nj, nb))
         rhs = np.empty((nj, nb))
@@ -168,6 +226,14 @@ class Objective:
                 elif c is None or d is None or c == d:
                     h[a, b] = gram[j, k, d if c is None else c]
         x = _bounded_quadratic(h, g, lo, hi)
+        if albedo is not None:
+            a, a0 = albedo
+            rows = [(k, c) for k in range(a.shape[1]) for c in range(nb)]
+            big_g = np.array([[a[j, k, c] if e is None or e == c else 0.0 for j, e in entries]
+                              for k, c in rows])
+            bound = np.array([self.constraint.limit - a0[k, c] for k, c in rows])
+            if np.any(big_g @ x > bound + 1e-12):
+                x = _constrained_quadratic(h, g, lo, hi, big_g, bound, x)
         coef = np.zeros((nj, nb))
         for (j, c), v in zip(entries, x, strict=True):
             if c is None:
@@ -263,6 +329,29 @@ def _refused(check, *args) -> bool:
 class _Probe:
     wi: np.ndarray
     wo: np.ndarray
+
+    def evaluate(self, fn) -> np.ndarray:
+        """``fn`` at the probe's directions (the FitData protocol)."""
+        return fn(self.wi, self.wo)
+
+
+def _constrained_quadratic(h, g, lo, hi, big_g, bound, x) -> np.ndarray:
+    """argmin xᵀHx − 2gᵀx over lo <= x <= hi and G x <= b (SLSQP), from ``x`` scaled
+    toward 0 until feasible; the scaled start where SLSQP fails or leaves the set."""
+    with np.errstate(all="ignore"):
+        excess = big_g @ x
+        ratio = np.where(excess > bound, np.maximum(bound, 0.0) / excess, 1.0)
+    start = np.clip(x * float(np.nan_to_num(ratio.min(), nan=0.0)), lo, hi)
+    res = minimize(lambda v: (v @ h @ v - 2 * g @ v, 2 * (h @ v) - 2 * g), start, jac=True,
+                   method="SLSQP",
+                   bounds=[(None if not np.isfinite(a) else a, None if not np.isfinite(b) else b)
+                           for a, b in zip(lo, hi, strict=True)],
+                   constraints=[{"type": "ineq", "fun": lambda v: bound - big_g @ v,
+                                 "jac": lambda v: -big_g}],
+                   options={"ftol": 1e-12, "maxiter": 200})
+    feasible = np.all(big_g @ res.x <= bound + 1e-9) and np.all(res.x >= lo - 1e-12)
+    better = res.x @ h @ res.x - 2 * g @ res.x <= start @ h @ start - 2 * g @ start
+    return np.clip(res.x, lo, hi) if feasible and better else start
 
 
 def _bounded_quadratic(h, g, lo, hi) -> np.ndarray:

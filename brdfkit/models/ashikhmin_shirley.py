@@ -62,6 +62,8 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     name = "ashikhmin-shirley"
     published_fits = {"NganAshikhminShirley": _ngan_ashikhmin_shirley}
     has_diffuse = True
+    diffuse_parameter = "rd"
+    isotropic_ties = {"nv": "nu"}
     title = "Ashikhmin-Shirley (anisotropic Phong)"
     reference = ("M. Ashikhmin, P. Shirley, 2000, An Anisotropic Phong BRDF Model, "
                  "Journal of Graphics Tools 5(2)")

@@ -43,6 +43,13 @@ class BRDFModel:
     its own (``"lambert"``); None where the model stands alone."""
     has_diffuse: ClassVar[bool] = False
     """Whether the model has a diffuse term of its own (or is one)."""
+    diffuse_parameter: ClassVar[str | None] = None
+    """The parameter that scales the model's diffuse term (``kd``, ``rd``, ``albedo``)."""
+    diffuse_only: ClassVar[bool] = False
+    """Whether the model is a diffuse term and nothing else (Lambert, Oren-Nayar)."""
+    isotropic_ties: ClassVar[dict[str, str]] = {}
+    """Ties that make an anisotropic model isotropic (``{"alpha_v": "alpha_u"}``); a fit to
+    an isotropic table applies them unless told the surface is anisotropic."""
     compared: ClassVar[bool] = True
     """Whether ``brdfkit compare`` fits it by default (a generic model whose published
     instances are registered models is not)."""
@@ -154,6 +161,17 @@ class BRDFModel:
     def spec(self) -> str:
         """The registry spec that rebuilds this model's structure."""
         return self.name
+
+    def unused_parameters(self, values: Mapping) -> tuple[str, ...]:
+        """The parameters that the settings in ``values`` ignore (a Fresnel input of another
+        Fresnel term): a fit leaves them fixed, since the data cannot determine them."""
+        return ()
+
+    def meaningful_fresnel(self, values: Mapping, material=None) -> tuple[dict, str]:
+        """({name: value}, reason) that make a fit's Fresnel term one a material could have
+        (``material``: a material name whose n, k the fit uses); ({}, "") where the model
+        has no conductor Fresnel to restrict. A name set to None is fixed at its value."""
+        return {}, ""
 
     def export_pieces(self) -> list[dict]:
         """This model at its current parameters as renderer-neutral pieces
@@ -278,13 +296,16 @@ class Sum(BRDFModel):
             for i, n in enumerate(names)
         ]
         self.reciprocal = all(c.reciprocal for c in self.components)
-        self.compiled_eval = type(self).compiled_eval and all(c.compiled_eval
+        self.compiled_eval = type(self).compiled_eval and any(c.compiled_eval
                                                               for c in self.components)
         self.energy_conserving = all(c.energy_conserving for c in self.components)
         self.energy_note = "when the lobes' albedos sum to at most 1"
         self.family = ("physically based" if all(c.family == "physically based"
                                                  for c in self.components) else "empirical")
         self.has_diffuse = any(c.has_diffuse for c in self.components)
+        self.isotropic_ties = {f"{prefix}.{a}": f"{prefix}.{b}"
+                               for prefix, c in zip(self.prefixes, self.components, strict=True)
+                               for a, b in c.isotropic_ties.items()}
         super().__init__()
         # start from each component's current values
         for prefix, c in zip(self.prefixes, self.components, strict=True):
@@ -346,7 +367,20 @@ class Sum(BRDFModel):
         return self._summed("_eval", wi, wo, bands, p)
 
     def _eval_compiled(self, wi, wo, bands, p):
-        return self._summed("_eval_compiled", wi, wo, bands, p)
+        """The compiled components' kernels, plus the numpy form of the others (zeroed
+        below the horizon, in the directions' precision: the kernel contract)."""
+        above = None
+        f = None
+        for c, part in zip(self.components, self.split(p), strict=True):
+            if c.compiled_eval:
+                g = c._eval_compiled(wi, wo, bands, part)
+            else:
+                if above is None:
+                    above = (wi[..., 2] > 0) & (wo[..., 2] > 0)
+                g = _zero_below(c._eval(wi, wo, bands, part), above, len(bands), (wi, wo),
+                                wi.dtype)
+            f = g if f is None else np.add(f, g, out=f if f.shape == g.shape else None)
+        return f
 
     def _summed(self, method: str, wi, wo, bands, p):
         parts = self.split(p)
@@ -392,6 +426,21 @@ class Sum(BRDFModel):
 
     def export_pieces(self) -> list[dict]:
         return [piece for c in self._synced() for piece in c.export_pieces()]
+
+    def unused_parameters(self, values):
+        return tuple(f"{prefix}.{name}"
+                     for prefix, c, part in zip(self.prefixes, self.components,
+                                                self.split(values), strict=True)
+                     for name in c.unused_parameters(part))
+
+    def meaningful_fresnel(self, values, material=None):
+        changes, reasons = {}, []
+        for prefix, c, part in zip(self.prefixes, self.components, self.split(values),
+                                   strict=True):
+            part_changes, reason = c.meaningful_fresnel(part, material)
+            changes.update({f"{prefix}.{k}": v for k, v in part_changes.items()})
+            reasons += [f"{prefix}: {reason}"] if reason else []
+        return changes, "; ".join(reasons)
 
     def describe(self) -> dict:
         d = super().describe()

@@ -79,6 +79,7 @@ class BlinnPhong(HalfVectorSampling, BRDFModel):
     name = "blinn-phong"
     published_fits = {"NganBlinnPhong": _ngan_blinn_phong}
     has_diffuse = True
+    diffuse_parameter = "kd"
     title = "Blinn-Phong"
     reference = ("J. F. Blinn, 1977, Models of Light Reflection for Computer Synthesized "
                  "Pictures, SIGGRAPH '77")

@@ -69,6 +69,7 @@ class CookTorrance(MicrofacetModel):
                  "ACM Transactions on Graphics 1(1)")
     doi = "10.1145/357290.357293"
     aliases = {}
+    isotropic_ties = {}
     energy_note = "for ks <= 1 (V-cavity masking, F <= 1); multiple scattering is lost"
     normalization = ("paper: R_s = F D G / (pi cos_i cos_o), D = exp(-tan^2/m^2)/(m^2 cos^4); "
                      "implemented: f = ks F D G / (4 cos_i cos_o) with D normalized (1/(pi m^2 "

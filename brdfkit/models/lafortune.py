@@ -63,6 +63,7 @@ class Lafortune(BRDFModel):
     name = "lafortune"
     published_fits = {"NganLafortune": _ngan_lafortune}
     has_diffuse = True
+    diffuse_parameter = "kd"
     title = "Lafortune (generalized cosine lobes)"
     reference = ("E. P. F. Lafortune, S.-C. Foo, K. E. Torrance, D. P. Greenberg, 1997, "
                  "Non-Linear Approximation of Reflectance Functions, SIGGRAPH '97")

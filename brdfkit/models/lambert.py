@@ -26,6 +26,8 @@ class Lambert(BRDFModel):
     name = "lambert"
     family = "physically based"
     has_diffuse = True
+    diffuse_parameter = "albedo"
+    diffuse_only = True
     title = "Lambert"
     reference = "J. H. Lambert, 1760, Photometria, sive de mensura et gradibus luminis"
     energy_note = "for albedo <= 1"

@@ -37,6 +37,7 @@ class ModifiedPhong(MirrorLobeSampling, BRDFModel):
 
     name = "modified-phong"
     has_diffuse = True
+    diffuse_parameter = "kd"
     title = "Modified Phong (Lewis 1994)"
     reference = ("R. R. Lewis, 1994, Making Shaders More Physically Plausible, "
                  "Computer Graphics Forum 13(2)")

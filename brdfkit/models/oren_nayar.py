@@ -59,6 +59,8 @@ class OrenNayar(BRDFModel):
     name = "oren-nayar"
     family = "physically based"
     has_diffuse = True
+    diffuse_parameter = "albedo"
+    diffuse_only = True
     title = "Oren-Nayar"
     reference = ("M. Oren & S. K. Nayar, 1994, Generalization of Lambert's Reflectance Model, "
                  "SIGGRAPH '94")

@@ -44,6 +44,7 @@ class Phong(MirrorLobeSampling, BRDFModel):
 
     name = "phong"
     has_diffuse = True
+    diffuse_parameter = "kd"
     title = "Phong (classic lighting equation)"
     reference = ("B. T. Phong, 1975, Illumination for Computer Generated Pictures, CACM 18(6); "
                  "Foley et al., 1990, Computer Graphics: Principles and Practice, Eq. 16.14")

@@ -1,0 +1,84 @@
+"""The physical constraint of a fit: directional albedo at most 1 at every incidence.
+
+a(ωi) = ∫ f(ωi, ωo) cos θo dωo (``brdfkit.checks.energy``), per band, is computed by the
+quadrature graded toward the mirror direction (:func:`brdfkit.geometry.quadrature.
+mirror_quadrature`) at incidences θi in :data:`THETA_DEG` (φi = 0°, and 90° where the
+fit may be anisotropic). Its nodes do not depend on the parameters, so the constraint
+is a smooth function of them, and, being linear in f, it is linear in the parameters in
+which the model is linear: the objective (``objective.Objective``) solves those under
+a ≤ 1 exactly, as a bounded least-squares problem with linear inequality constraints
+(SLSQP, Kraft 1988), while the optimizer moves the others. Where no parameter is
+linear, or the loss is not affine in f, the linear entries are scaled down until
+a ≤ 1 (a reparametrization onto the feasible set), and with none at all an infeasible
+point is penalized.
+
+With 3 nodes per panel, 16 in azimuth and panels down to 10⁻³ rad from the mirror
+direction, the albedo of GGX lobes of α from 10⁻³ to 1 and of a Lambertian term is
+within 0.5 % of the converged quadrature at θi up to 80°; the fit then checks its
+result with :func:`max_albedo` on the finer nodes of ``brdfkit check`` at θi = 0–80° in
+steps of 10°, φi = 0° and 90°, and where that exceeds 1 by more than :data:`CHECK_TOL`
+fits once more with the limit lowered by the excess.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brdfkit.geometry.quadrature import mirror_quadrature
+from brdfkit.geometry.vectors import spherical_to_cartesian
+
+THETA_DEG = (0.0, 30.0, 60.0, 80.0)
+"""Incidences at which the optimizer's constraint is imposed."""
+NODES = (3, 16, 1e-3)
+"""mirror_quadrature(n_per_panel, n_chi, angle_min) of the optimizer's constraint."""
+CHECK_THETA_DEG = tuple(float(t) for t in range(0, 81, 10))
+CHECK_NODES = (8, 64, 1e-4)
+"""The final check's incidences and nodes (those of ``brdfkit check`` without refinement)."""
+LIMIT = 1.0
+CHECK_TOL = 1e-4
+"""The final check's allowance above :data:`LIMIT` before the fit is made again."""
+
+
+class AlbedoQuadrature:
+    """Fixed quadrature nodes for a(ωi) at a set of incidences; ``albedo(f)`` of model
+    values ``f`` (M, nb) at (``wi``, ``wo``) is (K, nb), one row per incidence."""
+
+    def __init__(self, anisotropic: bool, theta_deg=THETA_DEG, nodes=NODES,
+                 limit: float = LIMIT):
+        self.limit = limit
+        """The albedo the fit may reach (:data:`LIMIT`, or below it where the final check
+        found the quadrature's error above it)."""
+        phis = (0.0, 90.0) if anisotropic else (0.0,)
+        wi, wo, weight, starts = [], [], [], []
+        for t in theta_deg:
+            for p in phis:
+                w = spherical_to_cartesian(np.radians(t), np.radians(p))
+                dirs, wts = mirror_quadrature(w, *nodes)
+                starts.append(sum(len(x) for x in wo))
+                wi.append(np.broadcast_to(w, dirs.shape))
+                wo.append(dirs)
+                weight.append(wts * dirs[:, 2])
+        self.wi = np.ascontiguousarray(np.concatenate(wi))
+        self.wo = np.ascontiguousarray(np.concatenate(wo))
+        self.weight = np.concatenate(weight)
+        self.starts = np.array(starts)
+        self.incidences = [(t, p) for t in theta_deg for p in phis]
+
+    @property
+    def n(self) -> int:
+        return len(self.wo)
+
+    def evaluate(self, fn) -> np.ndarray:
+        """``fn(wi, wo)`` at the nodes (the FitData protocol)."""
+        return fn(self.wi, self.wo)
+
+    def albedo(self, f) -> np.ndarray:
+        return np.add.reduceat(self.weight[:, None] * np.asarray(f), self.starts, axis=0)
+
+
+def max_albedo(brdf, bands, anisotropic: bool = True) -> tuple[float, tuple, int]:
+    """(max a, (θi, φi) where, band index) of ``brdf`` on the final check's nodes."""
+    q = AlbedoQuadrature(anisotropic, CHECK_THETA_DEG, CHECK_NODES)
+    a = q.albedo(brdf.eval(q.wi, q.wo, bands))
+    k, c = np.unravel_index(np.argmax(a), a.shape)
+    return float(a[k, c]), q.incidences[k], int(c)
