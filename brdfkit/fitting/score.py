@@ -1,4 +1,6 @@
-"""Every loss and the RMSE of any BRDF (a model, a fit, a published fit) on a table."""
+"""Every loss and the RMSE of any BRDF (a model, a fit, a published fit) on a table,
+the BRDF evaluated as the table measured it (``FitData.evaluate``: bin averages for a
+binned table)."""
 
 from __future__ import annotations
 
@@ -16,6 +18,6 @@ def losses_of(f, data: FitData) -> dict:
 def score(brdf, table, cutoff_deg: float = DEFAULT_CUTOFF_DEG) -> dict:
     """{"losses": {...}, "rmse": [...], "samples": n} of ``brdf`` on ``table``'s samples."""
     data = FitData.from_table(table, cutoff_deg)
-    f = brdf.eval(data.wi, data.wo, data.bands)
+    f = data.evaluate(lambda wi, wo: brdf.eval(wi, wo, data.bands))
     return {"losses": losses_of(f, data), "rmse": rmse(f, data.r, data.w_hat).tolist(),
             "samples": data.n}

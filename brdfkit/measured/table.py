@@ -8,9 +8,10 @@ A table holds either
   (n, nb),
 
 with the ``Bands`` of the last axis, optional per-sample ``weights`` (solid
-angle, sr²), and ``metadata`` (source, format, units, license, provenance).
-Unmeasured entries are NaN; ``valid`` is the mask of entries whose bands are
-all finite.
+angle, sr²), and ``metadata`` (source, format, units, license, provenance;
+per-entry standard errors of the values as ``stderr``, read by
+``sample_stderr``). Unmeasured entries are NaN; ``valid`` is the mask of
+entries whose bands are all finite.
 
 Evaluation (``eval``):
 
@@ -139,15 +140,41 @@ class MeasuredBRDF:
         (``HalfDiffGrid.cell_weights``, sr²); scattered tables their own
         weights, or ones where they have none.
         """
-        if self.is_grid:
-            g = GRIDS[self.grid]
-            wi, wo = g.sample_directions()
-            weights = g.cell_weights() if self.weights is None else self.weights
+        wi, wo, keep = self._sample_points()
+        if self.weights is not None:
+            weights = self.weights
         else:
-            wi, wo = self.wi, self.wo
-            weights = np.ones(len(wi)) if self.weights is None else self.weights
-        keep = self.valid & (wi[..., 2] > 0) & (wo[..., 2] > 0)
+            weights = GRIDS[self.grid].cell_weights() if self.is_grid else np.ones(len(wi))
         return wi[keep], wo[keep], self.values[keep], weights[keep]
+
+    def sample_stderr(self) -> np.ndarray | None:
+        """Standard errors of the ``to_samples`` values, in its order, or None.
+
+        They come from ``metadata["stderr"]``: one row of band values per entry
+        of ``values``, in its order (what ``brdfkit measure`` writes; the
+        goniometer's per-bin standard error of the mean).
+        """
+        stderr = self.metadata.get("stderr")
+        if stderr is None:
+            return None
+        try:
+            stderr = np.asarray(stderr, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise BRDFKitError("metadata stderr must be rows of numbers, one per table "
+                               "entry") from None
+        if stderr.shape != self.values.shape:
+            raise BRDFKitError(f"metadata stderr has shape {stderr.shape}; the table's values "
+                               f"have {self.values.shape} (one row per entry, one column "
+                               f"per band)")
+        if not np.all(np.isfinite(stderr) & (stderr >= 0)):
+            raise BRDFKitError("metadata stderr must be finite and >= 0")
+        return stderr[self._sample_points()[2]]
+
+    def _sample_points(self):
+        """(wi, wo, keep) of every entry: its directions and whether ``to_samples`` keeps
+        it (measured, both directions above the horizon)."""
+        wi, wo = GRIDS[self.grid].sample_directions() if self.is_grid else (self.wi, self.wo)
+        return wi, wo, self.valid & (wi[..., 2] > 0) & (wo[..., 2] > 0)
 
     def _band_matrix(self, bands: Bands):
         """None for the table's own bands, else the (nb_out, nb_table) λ-interpolation."""

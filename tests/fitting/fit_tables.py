@@ -6,6 +6,9 @@ from brdfkit.geometry.quadrature import cosine_hemisphere
 from brdfkit.measured import MeasuredBRDF
 from brdfkit.spectral.bands import Bands
 
+BLINN_PHONG = {"kd": "0.2,0.3,0.4", "ks": "0.3,0.3,0.2", "n": 40.0}
+"""The Blinn-Phong of the shared fixtures (conftest.py)."""
+
 
 def scattered_pairs(n, seed=0):
     """n direction pairs, each cosine-distributed over the hemisphere, plus n pairs near the
@@ -21,11 +24,14 @@ def scattered_pairs(n, seed=0):
     return np.concatenate([wi, wi2]), np.concatenate([wo, wo2])
 
 
-def noisy_table(model, n=400, noise=0.02, seed=0, bands="rgb"):
-    """The model sampled at ``scattered_pairs`` with multiplicative Gaussian noise."""
+def noisy_table(model, n=400, noise=0.02, seed=0, bands="rgb", stderr=False):
+    """The model sampled at ``scattered_pairs`` with multiplicative Gaussian noise; with
+    ``stderr``, the noise's standard deviations (noise × f) as the table's metadata
+    ``stderr``."""
     wi, wo = scattered_pairs(n, seed)
     bands = Bands.parse(bands)
     f = model.eval(wi, wo, bands)
     rng = np.random.default_rng(seed + 1)
     values = f * (1 + noise * rng.standard_normal(f.shape))
-    return MeasuredBRDF.from_samples(wi, wo, values, bands)
+    metadata = {"stderr": (noise * f).tolist()} if stderr else {}
+    return MeasuredBRDF.from_samples(wi, wo, values, bands, metadata=metadata)

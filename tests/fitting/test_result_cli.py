@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from fit_tables import noisy_table
+from fit_tables import BLINN_PHONG, noisy_table
 
 from brdfkit.cli import main
 from brdfkit.errors import BRDFKitError
@@ -14,18 +14,6 @@ from brdfkit.measured import MeasuredBRDF, write_table
 from brdfkit.models import make_model
 from brdfkit.sources import load_source
 from brdfkit.spectral.bands import Bands
-
-TRUTH = {"kd": "0.2,0.3,0.4", "ks": "0.3,0.3,0.2", "n": 40.0}
-
-
-@pytest.fixture(scope="module")
-def table():
-    return noisy_table(make_model("blinn-phong", TRUTH), n=200, seed=5)
-
-
-@pytest.fixture(scope="module")
-def result(table):
-    return fit(make_model("blinn-phong"), table, loss="relative", seed=2)
 
 
 def test_json_round_trip(result, tmp_path):
@@ -62,7 +50,7 @@ def test_result_reports_every_loss_and_uncertainties(result):
 
 def test_bound_warning():
     # a table of a pure lobe: the diffuse albedo ends at its lower bound 0
-    t = noisy_table(make_model("blinn-phong", {**TRUTH, "kd": 0.0}), n=150, seed=1, noise=0.0)
+    t = noisy_table(make_model("blinn-phong", {**BLINN_PHONG, "kd": 0.0}), n=150, seed=1, noise=0.0)
     r = fit(make_model("blinn-phong"), t, loss="l2", seed=0, global_evals=60)
     assert any(w.startswith("kd[0] is at its lower bound (0)") for w in r.warnings)
 
