@@ -5,9 +5,11 @@ The pages are jinja2 templates shipped with the package (``brdfkit/reports/templ
 ``base.html.j2``, with ``report.css`` inline and the shared pieces in ``macros.html.j2``),
 loaded through :class:`jinja2.PackageLoader`, so they work from an installed wheel as from a
 checkout, and rendered with autoescaping on: every value from the report is text. A table's
-page follows report.json: the headline sentence first, then the ranking chart and table, the
-spheres, lobes, slices, error maps, the parameters with their standard errors, the physical
-checks, the published fits, failures and provenance. No scripts, no external resources.
+page follows report.json: the verdict first (does the best fit reproduce the table, and
+why), then the headline sentence, why the ranking statistic was chosen, the ranking chart and
+table with each fit's statistics, the same fits under other metrics, the spheres, lobes,
+slices, error maps, the parameters with their standard errors, the physical checks, the
+published fits, failures and provenance. No scripts, no external resources.
 
 This module only formats numbers and verdicts as plain text for the templates.
 """
@@ -19,8 +21,14 @@ from functools import cache
 import jinja2
 import numpy as np
 
+from brdfkit.reports.compare import times
+
 TABLE_METRICS = ("ngan", "low-e2", "bieron", "rmse")
-"""The metrics the ranking table shows beside the fitted one (all are in report.json)."""
+"""The metrics the page shows each fit under (all are in report.json)."""
+VERDICT_TITLES = {"within-noise": "the best fit is within the measurement noise",
+                  "fits": "a model fits, not shown to be within the noise",
+                  "no-model-fits": "no model reproduces the table"}
+"""What the first line of a page says for each verdict (brdfkit.reports.verdicts.fit_verdict)."""
 
 
 def num(x, digits: int = 3) -> str:
@@ -69,9 +77,10 @@ def environment() -> jinja2.Environment:
         autoescape=jinja2.select_autoescape(("html.j2", "html"), default=True),
         undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
         keep_trailing_newline=True)
-    env.filters.update(num=num, parameter_text=parameter_text,
+    env.filters.update(num=num, times=times, parameter_text=parameter_text,
                        mean=lambda v: float(np.mean(v)))
-    env.globals.update(describe_verdict=verdict, table_metrics=TABLE_METRICS)
+    env.globals.update(describe_verdict=verdict, table_metrics=TABLE_METRICS,
+                       verdict_titles=VERDICT_TITLES)
     return env
 
 

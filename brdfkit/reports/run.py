@@ -39,7 +39,14 @@ from brdfkit.files import atomic_write
 from brdfkit.fitting.cache import FitCache, table_hash
 from brdfkit.measured import read_table
 from brdfkit.reports import figures as fig
-from brdfkit.reports.compare import DEFAULT_MODELS, check_specs, compare_table
+from brdfkit.reports.compare import (
+    DEFAULT_MODELS,
+    DEFAULT_RANK,
+    check_rank,
+    check_specs,
+    compare_table,
+    error_metric,
+)
 from brdfkit.reports.html import overview_page, table_page
 from brdfkit.reports.overview import overview
 
@@ -126,12 +133,13 @@ def make_figures(report: dict, table, results: dict, out: Path, log=print) -> di
     """Draw every figure of one table's report into ``out``; returns {key: file name}.
     A figure that fails is logged and left out, not fatal."""
     loss = report["primary_loss"]
-    ranking = report["rankings"][loss][loss]
+    ranking = report["ranking"]
     files = {}
     if not ranking:
         return files
-    best_spec = ranking[0]["spec"]
+    best_spec = report["best"]
     best = results[loss][best_spec]
+    chart_key, chart_metric = error_metric(report["rank"], loss)  # the chart's axis is log
     view = _figure_view(table)
     inc = _incidences_deg(table)
     families = {s: r["family"] for s, r in report["fits"][loss].items()}
@@ -140,7 +148,8 @@ def make_figures(report: dict, table, results: dict, out: Path, log=print) -> di
         picks.append(ranking[-1]["spec"])
     jobs = {
         "ranking": ("ranking.png", lambda p: fig.ranking_chart(
-            ranking, families, loss, p, title=f"{report['table']}: {loss} error per model")),
+            report["rankings"][loss][chart_key], families, chart_metric, p,
+            title=f"{report['table']}: {chart_metric} error per model")),
         "spheres": ("spheres.png", lambda p: report.__setitem__(
             "spheres", fig.spheres(view, best, p, label=best_spec))),
         "lobes": ("lobes.png", lambda p: fig.lobes(
@@ -164,14 +173,16 @@ def make_figures(report: dict, table, results: dict, out: Path, log=print) -> di
 
 
 def report_table(path: Path, out: Path, specs, losses, seed: int, progress=None,
-                 figures: bool = True, command: str = "") -> dict:
-    """Fit, check, draw and write one table's report into ``out``; returns the report."""
+                 figures: bool = True, command: str = "", rank: str = DEFAULT_RANK,
+                 fit_options: dict | None = None) -> dict:
+    """Fit, check, draw and write one table's report into ``out``; returns the report.
+    ``rank`` and ``fit_options``: as for :func:`run_compare`."""
     path = Path(path)
     table = read_table(path)
     name = path.stem
     out.mkdir(parents=True, exist_ok=True)
     digest = table_hash(path)
-    cache = FitCache(out / "fits", digest)
+    cache = FitCache(out / "fits", digest, options=fit_options)
     task = None
     if progress is not None:
         task = progress.add_task(f"{name}: fitting", total=len(specs) * len(losses) + 1)
@@ -183,7 +194,8 @@ def report_table(path: Path, out: Path, specs, losses, seed: int, progress=None,
 
     t0 = time.perf_counter()
     report, results = compare_table(table, name, specs, losses, seed, cache,
-                                    published_fits(name), on_fit)
+                                    published_fits(name), on_fit, rank=rank,
+                                    fit_options=fit_options)
     report.update(table_path=str(path), table_sha256=digest, brdfkit_version=__version__,
                   command=command, table_metadata={k: v for k, v in table.metadata.items()
                                                    if isinstance(v, str | int | float)},
@@ -205,9 +217,14 @@ def report_table(path: Path, out: Path, specs, losses, seed: int, progress=None,
 
 
 def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), seed: int = 0,
-                progress: bool = True, figures: bool = True, command: str = "") -> dict:
+                progress: bool = True, figures: bool = True, command: str = "",
+                rank: str = DEFAULT_RANK, fit_options: dict | None = None) -> dict:
     """The whole ``brdfkit compare`` run; returns {"index": path, "reports": [...],
-    "overview": dict or None}."""
+    "overview": dict or None}. ``rank``: the statistic each report ranks by
+    (:data:`brdfkit.reports.compare.RANKS`); ``fit_options``: further keyword arguments of
+    :func:`brdfkit.fitting.fit` for every fit (fixed, tied, bounded parameters), part of the
+    fits' cache key."""
+    check_rank(rank)
     shipped = not tables
     tables = [Path(t) for t in (tables or default_tables())]
     for t in tables:
@@ -226,7 +243,7 @@ def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), s
     with bar as p:
         single = len(tables) == 1
         reports = [report_table(t, out if single else out / t.stem, specs, losses, seed, p,
-                                figures, command) for t in tables]
+                                figures, command, rank, fit_options) for t in tables]
         if single:
             return {"index": out / "index.html", "reports": reports, "overview": None}
         ov = overview(reports)

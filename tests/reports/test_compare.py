@@ -1,6 +1,7 @@
 """brdfkit compare on a tiny table: the numbers are brdfkit fit's, the winner is the model
-the table was made from, failures are reported, reruns reuse the fits, the overview's
-statistics are the per-table values' mean and median."""
+the table was made from, failures are reported, reruns reuse the fits (and refit when the
+fit options change), the overview ranks by the geometric mean of the errors' ratios to the
+best (test_verdicts has the numbers)."""
 
 import contextlib
 import io
@@ -13,8 +14,9 @@ import pytest
 
 import brdfkit.reports.compare as compare_module
 from brdfkit.cli import main
+from brdfkit.errors import BRDFKitError
 from brdfkit.reports import run_compare
-from brdfkit.reports.compare import DEFAULT_MODELS, headline, rank
+from brdfkit.reports.compare import DEFAULT_MODELS, headline, ranked
 
 SPECS = ["lambert", "ward"]
 
@@ -49,12 +51,15 @@ def test_the_generating_model_wins(report_dir):
     assert report["winner"] == "ward"  # the table is a Ward BRDF: ward fits it (near) exactly
     ward, lam = (report["fits"]["ngan"][s]["losses"]["ngan"] for s in ("ward", "lambert"))
     assert ward < 1e-3 * lam
-    assert report["headline"].startswith("ward reproduces tiny_ward best: its ngan error is")
+    assert report["rank"] == "heldout" and report["verdict"] == "fits"  # no standard errors
+    assert report["headline"].startswith("ward reproduces tiny_ward best: its held-out ngan "
+                                          "error is")
     assert "lower than the runner-up lambert" in report["headline"]
     html = (report_dir / "index.html").read_text()
     assert report["headline"] in unescape(html)
-    for metric in ("ngan", "low-e2", "rmse"):
+    for metric in ("ngan", "low-e2", "rmse", "heldout", "aic", "bic"):
         assert [r["spec"] for r in report["rankings"]["ngan"][metric]][0] == "ward"
+    assert report["ranking"] == report["rankings"]["ngan"]["heldout"]
 
 
 def test_checks_match_the_claims(report_dir):
@@ -112,16 +117,37 @@ def test_a_failing_model_is_reported_not_fatal(tmp_path, table_path, monkeypatch
     assert not list((tmp_path / "fits").glob("lambert__*"))  # a failure is not cached
 
 
+def test_fit_options_reach_fit_and_the_cache_key(report_dir, table_path, monkeypatch):
+    calls = []
+    real = compare_module.fit
+
+    def recording(*a, **k):
+        calls.append(k)
+        return real(*a, **k)
+
+    monkeypatch.setattr(compare_module, "fit", recording)
+    out = report_dir / "options"
+    options = {"global_evals": 150}  # any fit() keyword argument
+    for fit_options in (None, options, options):
+        run_compare([table_path], out, ["lambert"], seed=3, progress=False, figures=False,
+                    fit_options=fit_options)
+    # the fit without options is not reused with them; the one with them is cached under them
+    assert calls == [{"loss": "ngan", "seed": 3}, {"loss": "ngan", "seed": 3, **options}]
+
+
 def test_overview_across_tables(tmp_path, table_path, make_table):
     second = make_table(tmp_path / "tiny_lambert.csv", "lambert", {"albedo": "0.5,0.4,0.3"})
     done = run_compare([table_path, second], tmp_path / "both", SPECS, progress=False,
                        figures=False)
     ov = done["overview"]
     assert ov["materials"] == ["tiny_ward", "tiny_lambert"]
-    values = {s: [r["fits"]["ngan"][s]["losses"]["ngan"] for r in done["reports"]]
+    assert ov["metric"] == "held-out ngan"
+    values = {s: [r["fits"]["ngan"][s]["stats"]["heldout"] for r in done["reports"]]
               for s in SPECS}
+    best = np.min(list(values.values()), axis=0)
     for row in ov["summary"]:
-        assert row["mean"] == pytest.approx(np.mean(values[row["spec"]]))
+        ratios = np.array(values[row["spec"]]) / best
+        assert row["geomean_ratio"] == pytest.approx(np.prod(ratios) ** 0.5)
         assert row["median"] == pytest.approx(np.median(values[row["spec"]]))
     assert ov["winners"] == {"tiny_ward": "ward", "tiny_lambert": done["reports"][1]["winner"]}
     assert (tmp_path / "both" / "tiny_ward" / "index.html").is_file()
@@ -132,11 +158,13 @@ def test_rank_and_headline_numbers():
     records = [{"spec": s, "status": "ok", "losses": {"ngan": v}, "rmse": [v]}
                for s, v in (("a", 4.0), ("b", 1.0), ("c", 2.0))]
     records.append({"spec": "d", "status": "error"})
-    r = rank(records, "ngan")
+    r = ranked(records, "ngan")
     assert [x["spec"] for x in r] == ["b", "c", "a"]
     assert [x["ratio_to_best"] for x in r] == [1.0, 2.0, 4.0]
-    assert headline("m", r, "ngan") == ("b reproduces m best: its ngan error is 1, 2.00× lower "
-                                        "than the runner-up c (2) and 4.00× lower than a.")
+    assert [x["delta_to_best"] for x in r] == [0.0, 1.0, 3.0]
+    assert headline("m", r, "ngan error") == ("b reproduces m best: its ngan error is 1, 2.00× "
+                                              "lower than the runner-up c (2) and 4.00× lower "
+                                              "than a.")
 
 
 def test_default_models_are_registered_and_distinct():
@@ -153,6 +181,13 @@ def test_bad_input_is_one_line(tmp_path, capsys):
                                                "no such table file")
     assert main(["compare", "--models", "nosuchmodel", "--out", str(tmp_path)]) == 2
     assert "nosuchmodel" in capsys.readouterr().err
+
+
+def test_an_unknown_ranking_statistic_fails_before_any_work(tmp_path, table_path):
+    with pytest.raises(BRDFKitError, match="unknown ranking statistic 'median'; known: "
+                                           "heldout, loss, aic, bic") as e:
+        run_compare([table_path], tmp_path / "r", ["lambert"], rank="median", progress=False)
+    assert "\n" not in str(e.value) and not (tmp_path / "r").exists()
 
 
 PUBLISHED = Path(__file__).resolve().parents[3] / "shared" / "data" / "published-fits"

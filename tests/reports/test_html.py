@@ -9,6 +9,7 @@ import jinja2
 import pytest
 
 from brdfkit.reports import run_compare
+from brdfkit.reports.compare import times
 from brdfkit.reports.html import environment, num, overview_page, table_page, verdict
 
 NASTY = "<script>alert('x')</script> & \"q\""
@@ -44,12 +45,14 @@ def test_report_text_is_escaped(reports):
     report = copy.deepcopy(report)
     report["table"] = NASTY
     report["headline"] = NASTY
+    report["verdict_reason"] = NASTY
     report["failed"] = [{"spec": "phong", "loss": report["primary_loss"], "status": "error",
                          "error": NASTY}]
     page = table_page(report, {"ranking": "a\"b.png"})
     assert "<script>" not in page
     assert f"<h1>Which BRDF model reproduces <em>{NASTY}</em>?</h1>" in unescape(page)
-    assert f'<p class="headline">{NASTY}</p>' in unescape(page)
+    assert f'<p class="headline fits">{NASTY}</p>' in unescape(page)
+    assert f"</b>\n{NASTY}</p>" in unescape(page)
     assert f"failed: {NASTY}" in unescape(page)
     assert 'src="a&#34;b.png"' in page
     ov = copy.deepcopy(ov)
@@ -60,6 +63,33 @@ def test_report_text_is_escaped(reports):
     assert f'<p class="headline">{NASTY}</p>' in unescape(page)
 
 
+def test_the_first_line_is_the_verdict_then_the_headline_and_the_ranking_reason(reports):
+    report, _, _ = reports
+    page = unescape(table_page(report, {}))
+    body = page.split("<body>\n", 1)[1]
+    assert body.startswith(f'<p class="verdict fits"><b>Verdict: a model fits, not shown to be '
+                           f'within the noise.</b>\n{report["verdict_reason"]}</p>\n<h1>')
+    assert body.index(report["headline"]) < body.index(report["rank_reason"])
+    assert '<h2>Ranking</h2>\n<p class="note">By held-out ngan error: ' in body
+    assert '<tr class="win">' in body  # a winner: the table is Ward's own
+
+
+def test_no_model_fits_names_no_winner(reports):
+    report, ov, _ = reports
+    report = copy.deepcopy(report)
+    report.update(verdict="no-model-fits", winner=None, verdict_reason="misses.")
+    page = unescape(table_page(report, {}))
+    assert page.split("<body>\n", 1)[1].startswith(
+        '<p class="verdict no-model-fits"><b>Verdict: no model reproduces the table.</b>')
+    assert '<p class="why">Closest: lowest held-out ngan error of' in page
+    assert '<tr class="win">' not in page
+    ov = copy.deepcopy(ov)
+    ov["winners"]["tiny_ward"], ov["verdicts"]["tiny_ward"] = None, "no-model-fits"
+    page = unescape(overview_page(ov, {}, {m: f"{m}/index.html" for m in ov["materials"]}))
+    assert ('<a href="tiny_ward/index.html">tiny_ward</a>:\n<span class="bad">no model fits'
+            f'</span> (closest: {ov["best"]["tiny_ward"]})') in page
+
+
 def test_overview_table_has_every_model_and_material(reports):
     _, ov, _ = reports
     page = overview_page(ov, {"overview": "overview.png"}, {m: f"{m}/index.html"
@@ -68,6 +98,10 @@ def test_overview_table_has_every_model_and_material(reports):
     for m in ov["materials"]:
         assert page.count(f'<a href="{m}/index.html">{m}</a>') == 2  # header and winners
     assert '<img src="overview.png"' in page
+    assert "Ranked by the geometric mean over the\nmaterials of each model's error divided by "\
+           "the best model's error on that material" in page
+    for s in ov["summary"]:
+        assert f"<td>{times(s['geomean_ratio'])}</td><td>{times(s['worst_ratio'])}</td>" in page
 
 
 def test_numbers_and_verdicts_as_text():
