@@ -14,9 +14,12 @@ point is penalized.
 
 With 3 nodes per panel, 16 in azimuth and panels down to 10⁻³ rad from the mirror
 direction, the albedo of GGX lobes of α from 10⁻³ to 1 and of a Lambertian term is
-within 0.5 % of the converged quadrature at θi up to 80°; the fit then checks its
-result with :func:`max_albedo` on the finer nodes of ``brdfkit check`` at θi = 0–80° in
-steps of 10°, φi = 0° and 90°, and where that exceeds 1 by more than :data:`CHECK_TOL`
+within 0.5 % of the converged quadrature at θi up to 80°. Beyond, the horizon cuts
+into the lobe and the azimuth must be resolved: 3 nodes per panel, 128 in azimuth
+(:data:`GRAZING_NODES`) keep GGX lobes of α from 0.01 to 0.3 within 0.3 % of 10⁵-node
+quadratures at 85° and 89°. The fit checks its result with :func:`max_albedo` on the
+finer nodes of ``brdfkit check`` (and the grazing ones) at θi = 0–80° in steps of 10°,
+85° and 89°, φi = 0° and 90°, and where that exceeds 1 by more than :data:`CHECK_TOL`
 fits once more with the limit lowered by the excess.
 """
 
@@ -27,11 +30,15 @@ import numpy as np
 from brdfkit.geometry.quadrature import mirror_quadrature
 from brdfkit.geometry.vectors import spherical_to_cartesian
 
-THETA_DEG = (0.0, 30.0, 60.0, 80.0)
+THETA_DEG = (0.0, 30.0, 60.0, 80.0, 85.0, 89.0)
 """Incidences at which the optimizer's constraint is imposed."""
 NODES = (3, 16, 1e-3)
 """mirror_quadrature(n_per_panel, n_chi, angle_min) of the optimizer's constraint."""
-CHECK_THETA_DEG = tuple(float(t) for t in range(0, 81, 10))
+GRAZING_DEG = 80.0
+GRAZING_NODES = (3, 128, 1e-3)
+"""The nodes beyond :data:`GRAZING_DEG` (optimizer and check), where the horizon cuts into
+a lobe and azimuth needs resolving: the coarse nodes miss up to 80 % of a sharp lobe."""
+CHECK_THETA_DEG = (*(float(t) for t in range(0, 81, 10)), 85.0, 89.0)
 CHECK_NODES = (8, 64, 1e-4)
 """The final check's incidences and nodes (those of ``brdfkit check`` without refinement)."""
 LIMIT = 1.0
@@ -53,7 +60,8 @@ class AlbedoQuadrature:
         for t in theta_deg:
             for p in phis:
                 w = spherical_to_cartesian(np.radians(t), np.radians(p))
-                dirs, wts = mirror_quadrature(w, *nodes)
+                dirs, wts = mirror_quadrature(w, *(nodes if t <= GRAZING_DEG
+                                                   else GRAZING_NODES))
                 starts.append(sum(len(x) for x in wo))
                 wi.append(np.broadcast_to(w, dirs.shape))
                 wo.append(dirs)

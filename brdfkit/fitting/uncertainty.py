@@ -87,7 +87,8 @@ def standard_errors(objective, params, x, data, loss, value) -> tuple[list[str],
         return ["no standard errors: the residuals are not finite near the optimum"], None
     cov, undefined = _covariance(jac.T @ jac, value / (n_resid - p))
     logs = _log_entries(params)[entries]
-    v = np.where(logs, np.exp(x[entries]), x[entries])
+    with np.errstate(over="ignore"):  # a log entry far out: its value is inf, undetermined
+        v = np.where(logs, np.exp(x[entries]), x[entries])
     factor = np.where(logs, v, 1.0)
     cov *= np.outer(factor, factor)
     sigma = np.sqrt(np.diag(cov))

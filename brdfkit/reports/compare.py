@@ -38,7 +38,7 @@ from brdfkit.fitting.cache import FitCache
 from brdfkit.fitting.score import score
 from brdfkit.fitting.setup import options_for
 from brdfkit.models.registry import REGISTRY, make_model, model_names
-from brdfkit.reports.verdicts import family, fit_verdict, verdicts
+from brdfkit.reports.verdicts import NO_FIT_RELATIVE_RMSE, family, fit_verdict, verdicts
 
 
 def default_models() -> tuple[str, ...]:
@@ -187,10 +187,15 @@ def headline(name: str, ranking: list[dict], label: str, verdict: str = "fits",
         return f"No model could be fitted to {name}."
     win = ranking[0]
     if verdict == "no-model-fits":
-        chi2 = stats["chi2_reduced"]
-        return (f"No model reproduces {name}: the closest by {label}, {win['spec']}, still "
-                f"misses it by a relative RMSE of {stats['relative_rmse']:.2g}"
-                + ("" if chi2 is None else f" (reduced χ² {chi2:.3g})") + ".")
+        chi2, rel = stats["chi2_reduced"], stats["relative_rmse"]
+        noise = rel <= NO_FIT_RELATIVE_RMSE  # then the reduced χ² says it
+        return (f"No model reproduces {name}" + (" within its measurement noise" if noise
+                                                  else "")
+                + f": the closest by {label}, {win['spec']}, still misses it by a relative "
+                  f"RMSE of {rel:.2g}"
+                + ("" if chi2 is None else (f", about {chi2 ** 0.5:.0f} times the table's "
+                                            f"standard errors" if noise else "")
+                   + f" (reduced χ² {chi2:.3g})") + ".")
     digits = 3 if win["ratio_to_best"] is not None else 6  # an information criterion: to 0.1
     text = f"{win['spec']} reproduces {name} best: its {label} is {win['value']:.{digits}g}"
     if len(ranking) > 1:
