@@ -98,6 +98,14 @@ class FitResult:
                  f"    success            = {self.success} ({self.message})",
                  "[[Losses]]"]
         lines += [f"    {name:<18} = {value:.6g}" for name, value in self.losses.items()]
+        setup = list(self.settings.get("setup") or [])
+        albedo = self.settings.get("max_albedo")
+        if albedo:
+            setup.append(f"constrained: max directional albedo {albedo['value']:.4g} (θi "
+                         f"{albedo['theta_i_deg']:g}°, φi {albedo['phi_i_deg']:g}°)")
+        if setup:
+            lines.append("[[Setup]]")
+            lines += [f"    {note}" for note in setup]
         lines.append("[[Variables]]")
         linear = set(self.settings.get("linear", []))
         undetermined = set((self.covariance or {}).get("undetermined", []))

@@ -95,6 +95,9 @@ def test_ward_on_red_plastic_is_isotropic():
     result = fit(make_model("ward"), shipped("red_plastic"))
     assert result.params["alpha_x"] == result.params["alpha_y"]
     assert any("isotropic table" in n for n in result.settings["setup"])
+    report = result.fit_report()
+    assert "[[Setup]]" in report and "tied alpha_y = alpha_x" in report
+    assert "alpha_y:" in report and "== 'alpha_x'" in report
     free = fit(make_model("ward"), shipped("red_plastic"), anisotropic=True)
     assert free.params.parameter("alpha_y").expr is None
 
