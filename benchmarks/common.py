@@ -29,3 +29,15 @@ def timings(func, repeat: int) -> list[float]:
 
 def median_seconds(func, repeat: int) -> float:
     return float(np.median(timings(func, repeat)))
+
+
+def cpu_name() -> str:
+    """The CPU's model name (/proc/cpuinfo), to print beside every timing."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown CPU"
