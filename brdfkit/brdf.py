@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
-from brdfkit.parallel import jit_by_size
+from brdfkit.parallel import compile_kernels
 from brdfkit.spectral.bands import Bands
 
 UNIT_TOLERANCE = 1e-5
@@ -93,18 +93,20 @@ def as_rows(w: np.ndarray) -> np.ndarray:
     return w
 
 
+prange = range  # numba's prange in the compiled namespace (brdfkit.parallel)
+
+
+def _count_loop(w, tolerance):
+    bad = 0
+    for i in prange(w.shape[0]):
+        n2 = w[i, 0] * w[i, 0] + w[i, 1] * w[i, 1] + w[i, 2] * w[i, 2]
+        bad += 0 if abs(n2 - 1.0) <= tolerance else 1  # NaN fails the test
+    return bad
+
+
 @functools.cache
 def _count_not_unit():
     """How many rows have |‖w‖² - 1| > tolerance or a non-finite entry: one compiled pass
     (about 3x faster than numpy's einsum and two reductions on 10^6 vectors); numba is
     imported on the first check, never by ``import brdfkit``."""
-    import numba
-
-    def count(w, tolerance):
-        bad = 0
-        for i in numba.prange(w.shape[0]):
-            n2 = w[i, 0] * w[i, 0] + w[i, 1] * w[i, 1] + w[i, 2] * w[i, 2]
-            bad += 0 if abs(n2 - 1.0) <= tolerance else 1  # NaN fails the test
-        return bad
-
-    return jit_by_size(count)
+    return compile_kernels(globals(), [_count_loop])[0]

@@ -11,7 +11,7 @@ pytest.importorskip("numba")
 import numba  # noqa: E402
 
 from brdfkit import parallel  # noqa: E402
-from brdfkit.parallel import FAST_MATH, PARALLEL_ROWS, jit_by_size  # noqa: E402
+from brdfkit.parallel import FAST_MATH, PARALLEL_ROWS, THREAD_ENVIRONMENT, jit_by_size  # noqa: E402
 
 
 def _total(w):
@@ -42,8 +42,8 @@ def test_the_kernels_take_their_policy_from_here():
     import brdfkit.brdf
     import brdfkit.models.kernels
 
-    assert brdfkit.brdf.jit_by_size is parallel.jit_by_size
-    assert brdfkit.models.kernels.jit_by_size is parallel.jit_by_size
+    assert brdfkit.brdf.compile_kernels is parallel.compile_kernels
+    assert brdfkit.models.kernels.compile_kernels is parallel.compile_kernels
     assert not hasattr(brdfkit.brdf, "PARALLEL_ROWS")
 
 
@@ -62,3 +62,64 @@ def test_a_fresh_worker_uses_one_thread():
     late = ("import numba; from brdfkit.parallel import one_thread_per_worker; "
             "one_thread_per_worker(); print(numba.get_num_threads())")
     assert _threads_after(late) == numba.config.NUMBA_DEFAULT_NUM_THREADS
+
+
+HELPER = """
+def scale(x):
+    return {factor} * x
+"""
+
+KERNEL = """
+import numpy as np
+from brdfkit.parallel import compile_kernels
+from helper import scale
+
+prange = range
+
+
+def twice(x):
+    return x + x
+
+
+def total(w):
+    s = 0.0
+    for i in prange(w.shape[0]):
+        s += scale(twice(w[i]))
+    return s
+
+
+kernel = compile_kernels(globals(), [total], inline=[twice, scale])[0]
+value = kernel(np.ones(10))
+stats = kernel.serial.stats
+print(value, len(stats.cache_hits), len(stats.cache_misses))
+"""
+
+
+def _run_kernel(where):
+    env = {**os.environ, "PYTHONPATH": str(where)}
+    out = subprocess.run([sys.executable, str(where / "kernel.py")], env=env, cwd=where,
+                         capture_output=True, text=True, check=True).stdout.split()
+    return float(out[0]), int(out[1]), int(out[2])
+
+
+def test_compiled_kernels_are_served_from_the_cache_in_the_next_process(tmp_path):
+    """Functions bound by name, not by closure: the second process loads the kernel from
+    numba's cache; a change to a helper's file (another module) compiles it anew."""
+    (tmp_path / "kernel.py").write_text(KERNEL)
+    (tmp_path / "helper.py").write_text(HELPER.format(factor=3.0))
+    assert _run_kernel(tmp_path) == (60.0, 0, 1)
+    assert _run_kernel(tmp_path) == (60.0, 1, 0)
+    (tmp_path / "helper.py").write_text(HELPER.format(factor=5.0))
+    assert _run_kernel(tmp_path) == (100.0, 0, 1)
+
+
+def test_waiting_threads_sleep_unless_the_user_said_otherwise():
+    code = ("import os, numpy as np; from brdfkit.brdf import check_unit; "
+            "check_unit('w', np.eye(3)); print(os.environ.get('OMP_WAIT_POLICY'))")
+    env = {k: v for k, v in os.environ.items() if k not in THREAD_ENVIRONMENT}
+    run = [sys.executable, "-c", code]
+    assert subprocess.run(run, env=env, capture_output=True, text=True,
+                          check=True).stdout.strip() == "PASSIVE"
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    assert subprocess.run(run, env=env, capture_output=True, text=True,
+                          check=True).stdout.strip() == "ACTIVE"

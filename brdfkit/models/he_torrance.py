@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import functools
 import math
-import types
 
 import numpy as np
 from scipy.special import erfc, gammaln
@@ -435,25 +434,15 @@ def _kernels():
     """(series, westin, lobe): :func:`log_series`, :func:`log_westin_series` and
     :func:`lobe` compiled by numba (imported here, on the first call that needs one): the
     loops above in a namespace holding the compiled formulas, each cached on disk."""
-    import numba
     from numba.extending import overload
 
-    from brdfkit.parallel import jit_by_size
+    from brdfkit.parallel import compile_kernels
 
     overload(erfc)(lambda x: lambda x: math.erfc(x))
-    env = dict(globals(), prange=numba.prange)
-
-    def compiled(f, **options):
-        env[f.__name__] = numba.njit(cache=True, **options)(
-            types.FunctionType(f.__code__, env, f.__name__, f.__defaults__))
-
-    for f in (shadowing, effective_roughness, _log_integrand, _saddle, conductor_reflectance,
-              _series_one, _westin_one):
-        compiled(f, inline="always")
-    for f in (_direct_loop, _hermite_one):
-        compiled(f)
-    return tuple(jit_by_size(types.FunctionType(f.__code__, env, f.__name__))
-                 for f in (_series_kernel, _westin_kernel, _lobe_kernel))
+    return compile_kernels(globals(), [_series_kernel, _westin_kernel, _lobe_kernel],
+                           inline=[shadowing, effective_roughness, _log_integrand, _saddle,
+                                   conductor_reflectance, _series_one, _westin_one],
+                           called=[_direct_loop, _hermite_one])
 
 
 def _ngan_he(a, b, p, bbm_literal):

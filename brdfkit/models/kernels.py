@@ -37,9 +37,9 @@ import os
 import numpy as np
 
 from brdfkit.brdf import NORM2_TOLERANCE, as_rows, check_unit
-from brdfkit.parallel import FAST_MATH, jit_by_size
-from brdfkit.terms import fresnel
+from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.terms.distribution import formulas
+from brdfkit.terms.fresnel import conductor_reflectance, dielectric_rs_rp, schlick_reflectance
 from brdfkit.terms.masking import smith_correlated_g, smith_g, v_cavity_g
 
 
@@ -62,67 +62,63 @@ def blinn_phong(wi, wo, diffuse, specular, n, nb: int) -> np.ndarray:
     return out
 
 
+# Loops on scalars, compiled by :func:`brdfkit.parallel.compile_kernels`: they call each
+# other by module-level name (never by closure), so numba's on-disk cache serves them in
+# every process.
+prange = range  # numba's prange in the compiled namespace
+U = np.uint64  # unsigned indices: with them numba emits no negative-index wraparound,
+# which would keep LLVM from vectorizing the strided loads (2x on the half-vector step)
+
+
+def not_unit(w, i, tol, real):
+    """1 where the direction at entries i..i+2 of a flat direction array is not a finite
+    unit vector, else 0."""
+    x, y, z = w[i], w[i + U(1)], w[i + U(2)]
+    return real(0) if abs(x * x + y * y + z * z - real(1)) <= tol else real(1)
+
+
+def power(x, n, real):
+    """x^n for x > 0: by repeated squaring where n is a whole number up to 1024 (relative
+    error below ~n·1e-16; pow() costs ~30 ns, about 60% of a Blinn-Phong RGB eval), else
+    pow."""
+    k = int(n)
+    if k != n or not 0 <= k <= 1024:
+        return x ** n
+    r = real(1)
+    while k:
+        if k & 1:
+            r *= x
+        x *= x
+        k >>= 1
+    return r
+
+
+def _blinn_phong_kernel(wi, wo, diffuse, specular, n, out, tol, real):
+    pairs, nb = U(wi.shape[0] // 3), U(diffuse.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            hx, hy, hz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], wi[i + U(2)] + wo[i + U(2)]
+            # at most 1: |wi + wo|² can underflow for opposite grazing pairs in float32
+            cos_h = min(hz / np.sqrt(hx * hx + hy * hy + hz * hz), real(1))
+            lobe = power(cos_h, n, real) if cos_h > real(0) else real(0)
+            above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for c in range(nb):  # (a huge ks times lobe 0 is 0, not inf * 0)
+                spec = specular[c] * lobe if lobe > real(0) else real(0)
+                out[p * nb + c] = diffuse[c] + spec if above else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
 @functools.cache
 def _blinn_phong():
-    import numba
-
-    power = _power(numba)
-    not_unit = _not_unit(numba)
-    U = np.uint64  # unsigned indices (see _microfacet)
-
-    def kernel(wi, wo, diffuse, specular, n, out, tol, real):
-        pairs, nb = U(wi.shape[0] // 3), U(diffuse.shape[0])
-        tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
-        not_units = np.zeros(tasks, real)
-        for task in numba.prange(tasks):
-            bad = real(0)
-            start = task * U(BLOCK)
-            for p in range(start, min(pairs, start + U(BLOCK))):
-                i = U(3) * p
-                hx, hy, hz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], wi[i + U(2)] + wo[i + U(2)]
-                # at most 1: |wi + wo|² can underflow for opposite grazing pairs in float32
-                cos_h = min(hz / np.sqrt(hx * hx + hy * hy + hz * hz), real(1))
-                lobe = power(cos_h, n, real) if cos_h > real(0) else real(0)
-                above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
-                bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-                for c in range(nb):  # (a huge ks times lobe 0 is 0, not inf * 0)
-                    spec = specular[c] * lobe if lobe > real(0) else real(0)
-                    out[p * nb + c] = diffuse[c] + spec if above else real(0)
-            not_units[task] = bad
-        return int(not_units.sum())
-
-    return jit_by_size(kernel, rows=3)
-
-
-def _not_unit(numba):
-    @numba.njit(inline="always", cache=True)
-    def not_unit(w, i, tol, real):
-        """1 where the direction at entries i..i+2 of a flat direction array is not a finite
-        unit vector, else 0."""
-        x, y, z = w[i], w[i + np.uint64(1)], w[i + np.uint64(2)]
-        return real(0) if abs(x * x + y * y + z * z - real(1)) <= tol else real(1)
-
-    return not_unit
-
-
-def _power(numba):
-    """x^n for x > 0: by repeated squaring where n is a whole number up to 1024 (relative
-    error below ~n·1e-16; pow() costs ~30 ns, about 60% of a Blinn-Phong RGB eval), else pow."""
-
-    @numba.njit(inline="always", cache=True)
-    def power(x, n, real):
-        k = int(n)
-        if k != n or not 0 <= k <= 1024:
-            return x ** n
-        r = real(1)
-        while k:
-            if k & 1:
-                r *= x
-            x *= x
-            k >>= 1
-        return r
-
-    return power
+    return compile_kernels(globals(), [_blinn_phong_kernel], inline=[not_unit, power],
+                           rows=3)[0]
 
 
 MASKING_CODES = {"v-cavity": 0, "smith": 1, "smith-correlated": 2}
@@ -193,7 +189,7 @@ BLOCK = 16 * CHUNK
 @functools.cache
 def _jit(numba, formula):
     """An elementwise formula of brdfkit.terms compiled for inlining."""
-    return numba.njit(inline="always", cache=True)(formula)
+    return numba.njit(inline="always")(formula)
 
 
 @functools.cache
@@ -212,12 +208,12 @@ def _d_dispatch(numba, forms):
     d = _jit(numba, forms[0])
     rest = _d_dispatch(numba, forms[1:]) if len(forms) > 1 else None
 
-    @numba.njit(inline="always", cache=True)
+    @numba.njit(inline="always")
     def leaf(code, hx, hy, hz, c0, c1, lobe, m, real):
         for q in range(m):
             lobe[q] *= d(hx[q], hy[q], hz[q], c0, c1, real)
 
-    @numba.njit(inline="always", cache=True)
+    @numba.njit(inline="always")
     def branch(code, hx, hy, hz, c0, c1, lobe, m, real):
         if code == 0:
             leaf(code, hx, hy, hz, c0, c1, lobe, m, real)
@@ -233,12 +229,12 @@ def _lambda_dispatch(numba, forms):
     lam = _jit(numba, forms[0])
     rest = _lambda_dispatch(numba, forms[1:]) if len(forms) > 1 else None
 
-    @numba.njit(inline="always", cache=True)
+    @numba.njit(inline="always")
     def leaf(code, t_i, t_o, m, real):
         for q in range(m):
             t_i[q], t_o[q] = lam(t_i[q], real), lam(t_o[q], real)
 
-    @numba.njit(inline="always", cache=True)
+    @numba.njit(inline="always")
     def branch(code, t_i, t_o, m, real):
         if code == 0:
             leaf(code, t_i, t_o, m, real)
@@ -248,112 +244,117 @@ def _lambda_dispatch(numba, forms):
     return branch if rest else leaf
 
 
+def half_vector(wi, wo, i, real):
+    """h, wi·h (= wo·h, at most 1), 1 / cos θi, 1 / cos θo and the support test of the
+    pair at entries i..i+2 of the flat direction arrays."""
+    xi, yi, zi = wi[i], wi[i + U(1)], wi[i + U(2)]
+    x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + wo[i + U(2)]
+    r = real(1) / np.sqrt(x * x + y * y + z * z)
+    c = (xi * x + yi * y + zi * z) * r
+    zo = wo[i + U(2)]
+    return (x * r, y * r, z * r, min(c, real(1)), real(1) / zi, real(1) / zo,
+            (c > real(0)) & (zi > real(0)) & (zo > real(0)))
+
+
+def alpha2_tan2(w, i, au, av, inv_z):
+    """α² tan² θ of the direction at entries i..i+2, α projected on its azimuth, from
+    ``inv_z`` = 1 / cos θ."""
+    x, y = au * w[i] * inv_z, av * w[i + U(1)] * inv_z
+    return x * x + y * y
+
+
+apply_d = apply_lambda = None
+"""Bound, in the kernel's compiled namespace, to the dispatch over the registered D and Λ
+formulas (:func:`_d_dispatch`, :func:`_lambda_dispatch`)."""
+
+
+def _microfacet_kernel(wi, wo, d_code, lambda_code, g_kind, f_kind, au, av, c0, c1, ks, fa,
+                       fb, same, out, tol, real):
+    n, nb = U(wi.shape[0] // 3), U(ks.shape[0])
+    k_bound = real(2) * np.abs(ks).max() if nb else real(0)  # |ks F|: |F| <= 1.5
+    tasks = (n + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)  # per task: a prange reduction here trips numba
+    for task in prange(tasks):
+        bad_here = real(0)
+        hx, hy, hz = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+        cos_d, lobe = np.empty(CHUNK, real), np.empty(CHUNK, real)
+        g_i, g_o = np.empty(CHUNK, real), np.empty(CHUNK, real)
+        ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
+        start = task * U(BLOCK)
+        for lo in range(start, min(n, start + U(BLOCK)), U(CHUNK)):
+            m = min(n, lo + U(CHUNK)) - lo
+            if g_kind == 0:  # h; g_i, g_o: cos θi, cos θo for the V-cavity
+                for q in range(m):
+                    i = U(3) * (lo + q)
+                    hx[q], hy[q], hz[q], cos_d[q], vi, vo, ok[q] = half_vector(wi, wo, i, real)
+                    lobe[q] = real(0.25) * vi * vo
+                    g_i[q], g_o[q] = wi[i + U(2)], wo[i + U(2)]
+                    bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            else:  # h; g_i, g_o: α² tan² θ of wi and wo for Λ
+                for q in range(m):
+                    i = U(3) * (lo + q)
+                    hx[q], hy[q], hz[q], cos_d[q], vi, vo, ok[q] = half_vector(wi, wo, i, real)
+                    lobe[q] = real(0.25) * vi * vo
+                    g_i[q] = alpha2_tan2(wi, i, au, av, vi)
+                    g_o[q] = alpha2_tan2(wo, i, au, av, vo)
+                    bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            apply_d(d_code, hx, hy, hz, c0, c1, lobe, m, real)  # D
+            if g_kind == 0:  # G
+                for q in range(m):
+                    lobe[q] *= v_cavity_g(hz[q], cos_d[q], g_i[q], g_o[q], real)
+            else:
+                apply_lambda(lambda_code, g_i, g_o, m, real)  # Λ
+                if g_kind == 1:
+                    for q in range(m):
+                        lobe[q] *= smith_g(g_i[q], g_o[q], real)
+                else:
+                    for q in range(m):
+                        lobe[q] *= smith_correlated_g(g_i[q], g_o[q], real)
+            for q in range(m):  # f finite (|F| <= 1.5: a projected f0 may pass 1); count
+                # the directions that are not unit vectors
+                ok[q] = ok[q] & (abs(lobe[q]) * k_bound < real(np.inf))
+                bad_here += bad[q]
+            for b in range(nb):  # ks F on each band, into that band's row of out
+                k, a, e = ks[b], fa[b], fb[b]
+                j = b * n + lo
+                if same[b] != b:  # the inputs of an earlier band: copy its values
+                    src = U(same[b]) * n + lo
+                    for q in range(m):
+                        out[j + q] = out[src + q]
+                elif f_kind == 3:
+                    for q in range(m):
+                        v = k * conductor_reflectance(cos_d[q], a, e, real) * lobe[q]
+                        out[j + q] = v if ok[q] else real(0)
+                elif f_kind == 1:
+                    for q in range(m):
+                        v = k * schlick_reflectance(cos_d[q], a, real) * lobe[q]
+                        out[j + q] = v if ok[q] else real(0)
+                elif f_kind == 2:
+                    for q in range(m):
+                        rs, rp = dielectric_rs_rp(cos_d[q], a, real)
+                        v = k * real(0.5) * (rs + rp) * lobe[q]
+                        out[j + q] = v if ok[q] else real(0)
+                else:
+                    for q in range(m):
+                        v = k * lobe[q]
+                        out[j + q] = v if ok[q] else real(0)
+        not_units[task] = bad_here
+    return int(not_units.sum())
+
+
+
 @functools.cache
 def _microfacet(d_forms, lambda_forms):
     """The fused microfacet kernel for these D and Λ formulas (see :func:`microfacet`)."""
     import numba
 
     _erf_for_numba()
-    apply_d = _d_dispatch(numba, d_forms)
-    apply_lambda = _lambda_dispatch(numba, lambda_forms)
-    v_cavity, smith, smith_correlated, schlick, dielectric, conductor = (
-        _jit(numba, f) for f in (v_cavity_g, smith_g, smith_correlated_g,
-                                 fresnel.schlick_reflectance, fresnel.dielectric_rs_rp,
-                                 fresnel.conductor_reflectance))
-    not_unit = _not_unit(numba)
-    U = np.uint64  # unsigned indices: with them numba emits no negative-index wraparound,
-    # which would keep LLVM from vectorizing the strided loads (2x on the half-vector step)
-
-    @numba.njit(inline="always", cache=True)
-    def half_vector(wi, wo, i, real):
-        """h, wi·h (= wo·h, at most 1), 1 / cos θi, 1 / cos θo and the support test of the
-        pair at entries i..i+2 of the flat direction arrays."""
-        xi, yi, zi = wi[i], wi[i + U(1)], wi[i + U(2)]
-        x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + wo[i + U(2)]
-        r = real(1) / np.sqrt(x * x + y * y + z * z)
-        c = (xi * x + yi * y + zi * z) * r
-        zo = wo[i + U(2)]
-        return (x * r, y * r, z * r, min(c, real(1)), real(1) / zi, real(1) / zo,
-                (c > real(0)) & (zi > real(0)) & (zo > real(0)))
-
-    @numba.njit(inline="always", cache=True)
-    def alpha2_tan2(w, i, au, av, inv_z):
-        """α² tan² θ of the direction at entries i..i+2, α projected on its azimuth, from
-        ``inv_z`` = 1 / cos θ."""
-        x, y = au * w[i] * inv_z, av * w[i + U(1)] * inv_z
-        return x * x + y * y
-
-    def kernel(wi, wo, d_code, lambda_code, g_kind, f_kind, au, av, c0, c1, ks, fa, fb, same,
-               out, tol, real):
-        n, nb = U(wi.shape[0] // 3), U(ks.shape[0])
-        k_bound = real(2) * np.abs(ks).max() if nb else real(0)  # |ks F|: |F| <= 1.5
-        tasks = (n + U(BLOCK - 1)) // U(BLOCK)
-        not_units = np.zeros(tasks, real)  # per task: a prange reduction here trips numba
-        for task in numba.prange(tasks):
-            bad_here = real(0)
-            hx, hy, hz = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
-            cos_d, lobe = np.empty(CHUNK, real), np.empty(CHUNK, real)
-            g_i, g_o = np.empty(CHUNK, real), np.empty(CHUNK, real)
-            ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
-            start = task * U(BLOCK)
-            for lo in range(start, min(n, start + U(BLOCK)), U(CHUNK)):
-                m = min(n, lo + U(CHUNK)) - lo
-                if g_kind == 0:  # h; g_i, g_o: cos θi, cos θo for the V-cavity
-                    for q in range(m):
-                        i = U(3) * (lo + q)
-                        hx[q], hy[q], hz[q], cos_d[q], vi, vo, ok[q] = half_vector(wi, wo, i, real)
-                        lobe[q] = real(0.25) * vi * vo
-                        g_i[q], g_o[q] = wi[i + U(2)], wo[i + U(2)]
-                        bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-                else:  # h; g_i, g_o: α² tan² θ of wi and wo for Λ
-                    for q in range(m):
-                        i = U(3) * (lo + q)
-                        hx[q], hy[q], hz[q], cos_d[q], vi, vo, ok[q] = half_vector(wi, wo, i, real)
-                        lobe[q] = real(0.25) * vi * vo
-                        g_i[q] = alpha2_tan2(wi, i, au, av, vi)
-                        g_o[q] = alpha2_tan2(wo, i, au, av, vo)
-                        bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-                apply_d(d_code, hx, hy, hz, c0, c1, lobe, m, real)  # D
-                if g_kind == 0:  # G
-                    for q in range(m):
-                        lobe[q] *= v_cavity(hz[q], cos_d[q], g_i[q], g_o[q], real)
-                else:
-                    apply_lambda(lambda_code, g_i, g_o, m, real)  # Λ
-                    if g_kind == 1:
-                        for q in range(m):
-                            lobe[q] *= smith(g_i[q], g_o[q], real)
-                    else:
-                        for q in range(m):
-                            lobe[q] *= smith_correlated(g_i[q], g_o[q], real)
-                for q in range(m):  # f finite (|F| <= 1.5: a projected f0 may pass 1); count
-                    # the directions that are not unit vectors
-                    ok[q] = ok[q] & (abs(lobe[q]) * k_bound < real(np.inf))
-                    bad_here += bad[q]
-                for b in range(nb):  # ks F on each band, into that band's row of out
-                    k, a, e = ks[b], fa[b], fb[b]
-                    j = b * n + lo
-                    if same[b] != b:  # the inputs of an earlier band: copy its values
-                        src = U(same[b]) * n + lo
-                        for q in range(m):
-                            out[j + q] = out[src + q]
-                    elif f_kind == 3:
-                        for q in range(m):
-                            v = k * conductor(cos_d[q], a, e, real) * lobe[q]
-                            out[j + q] = v if ok[q] else real(0)
-                    elif f_kind == 1:
-                        for q in range(m):
-                            v = k * schlick(cos_d[q], a, real) * lobe[q]
-                            out[j + q] = v if ok[q] else real(0)
-                    elif f_kind == 2:
-                        for q in range(m):
-                            rs, rp = dielectric(cos_d[q], a, real)
-                            v = k * real(0.5) * (rs + rp) * lobe[q]
-                            out[j + q] = v if ok[q] else real(0)
-                    else:
-                        for q in range(m):
-                            v = k * lobe[q]
-                            out[j + q] = v if ok[q] else real(0)
-            not_units[task] = bad_here
-        return int(not_units.sum())
-
-    return jit_by_size(kernel, FAST_MATH - {"reassoc"}, rows=3)  # see FAST_MATH
+    terms = [v_cavity_g, smith_g, smith_correlated_g, schlick_reflectance, dielectric_rs_rp,
+             conductor_reflectance]
+    return compile_kernels(
+        globals(), [_microfacet_kernel],
+        inline=[half_vector, alpha2_tan2, not_unit, *terms,
+                ("apply_d", _d_dispatch(numba, d_forms)),
+                ("apply_lambda", _lambda_dispatch(numba, lambda_forms))],
+        fastmath=FAST_MATH - {"reassoc"}, rows=3,  # see FAST_MATH
+        depends=d_forms + lambda_forms)[0]
