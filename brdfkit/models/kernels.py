@@ -43,9 +43,25 @@ from brdfkit.terms.fresnel import conductor_reflectance, dielectric_rs_rp, schli
 from brdfkit.terms.masking import smith_correlated_g, smith_g, v_cavity_g
 
 
-def _bands(x, nb: int, real) -> np.ndarray:
+def band_factor(x, nb: int, real) -> np.ndarray:
     """A factor that broadcasts to (nb,), as a contiguous (nb,) array of ``real``."""
     return np.ascontiguousarray(np.broadcast_to(np.asarray(x, real), (nb,)))
+
+
+def run_pairs(kernel, wi, wo, nb: int, *args) -> np.ndarray:
+    """f of shape ``wi.shape[:-1] + (nb,)`` and the dtype of ``wi`` from a compiled pair
+    kernel ``kernel(wi, wo, *args, out, tol, real) -> count``: ``wi``, ``wo`` flat (3N,)
+    read-only direction arrays, ``out`` the flat pair-major (N nb,) result, ``tol`` the
+    squared-norm tolerance and ``real`` the float type; the kernel returns how many pairs
+    are not finite unit vectors (:func:`not_unit`), and this raises where that is not 0.
+    ``wi``, ``wo``: (..., 3) of one shape and dtype (as_directions broadcasts them);
+    ``args``: already in the kernel's types (:func:`band_factor`, ``real(x)``)."""
+    real = wi.dtype.type
+    out = np.empty((*wi.shape[:-1], nb), real)
+    bad = kernel(as_rows(wi).reshape(-1), as_rows(wo).reshape(-1), *args, out.reshape(-1),
+                 real(NORM2_TOLERANCE), real)
+    _refuse_not_unit(bad, wi, wo)
+    return out
 
 
 def blinn_phong(wi, wo, diffuse, specular, n, nb: int) -> np.ndarray:
@@ -54,12 +70,8 @@ def blinn_phong(wi, wo, diffuse, specular, n, nb: int) -> np.ndarray:
     shape and dtype (as_directions broadcasts them) and factors that broadcast to (nb,);
     0 where either direction is at or below the horizon."""
     real = wi.dtype.type
-    out = np.empty((*wi.shape[:-1], nb), real)
-    bad = _blinn_phong()(as_rows(wi).reshape(-1), as_rows(wo).reshape(-1),
-                         _bands(diffuse, nb, real), _bands(specular, nb, real), real(n),
-                         out.reshape(-1), real(NORM2_TOLERANCE), real)
-    _refuse_not_unit(bad, wi, wo)
-    return out
+    return run_pairs(_blinn_phong(), wi, wo, nb, band_factor(diffuse, nb, real),
+                     band_factor(specular, nb, real), real(n))
 
 
 # Loops on scalars, compiled by :func:`brdfkit.parallel.compile_kernels`: they call each
@@ -151,7 +163,7 @@ def microfacet(wi, wo, d, masking: str, fresnel_kind: str, ks, fa, fb, nb: int) 
     real = wi.dtype.type
     d_forms, lambda_forms = formulas()
     c0, c1 = d.constants()
-    ks, fa, fb = (_bands(x, nb, real) for x in (ks, fa, fb))
+    ks, fa, fb = (band_factor(x, nb, real) for x in (ks, fa, fb))
     out = np.empty((nb, *wi.shape[:-1]), real)
     bad = _microfacet(d_forms, lambda_forms)(
         as_rows(wi).reshape(-1), as_rows(wo).reshape(-1), d_forms.index(type(d).d_formula),
