@@ -14,7 +14,6 @@ Each part runs once on a quiet machine and once with a busy loop pinned to CPU 1
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import subprocess
 import sys
@@ -25,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from common import cpu_name, directions, median_seconds  # noqa: E402
+from common import cpu_name, directions, median_seconds, other_core_busy  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "new_models.json"
 PEER = "lambert+ggx"
@@ -34,21 +33,6 @@ MODELS = ("low-smooth", "low-microfacet", "bagher-sgd", "he-torrance", "disney",
 TABLES = ("red_plastic.csv", "retro_gray_tape.csv")
 SPECS = ("lambert+ggx", "lambert+low-microfacet", "lambert+retro-beckmann", "disney",
          "lafortune", "ward")
-
-
-@contextlib.contextmanager
-def other_core_busy(busy: bool):
-    """A busy loop pinned to CPU 1 while the block runs (nothing when ``busy`` is False)."""
-    if not busy:
-        yield
-        return
-    loop = subprocess.Popen(["taskset", "-c", "1", sys.executable, "-c", "while True: pass"])
-    try:
-        time.sleep(0.5)
-        yield
-    finally:
-        loop.kill()
-        loop.wait()
 
 
 def eval_times() -> dict:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -41,3 +44,18 @@ def cpu_name() -> str:
     except OSError:
         pass
     return "unknown CPU"
+
+
+@contextlib.contextmanager
+def other_core_busy(busy: bool = True):
+    """A busy loop pinned to CPU 1 while the block runs (nothing when ``busy`` is False)."""
+    if not busy:
+        yield
+        return
+    loop = subprocess.Popen(["taskset", "-c", "1", sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.5)
+        yield
+    finally:
+        loop.kill()
+        loop.wait()
