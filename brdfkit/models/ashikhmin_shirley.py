@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.geometry.vectors import dot, half_vector
 from brdfkit.models import pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, U, band_factor, not_unit, power, run_pairs
 from brdfkit.models.lobes import HalfVectorSampling
 from brdfkit.models.registry import make_model, register
+from brdfkit.models.ward import UNDERFLOW
+from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.params import ParameterSpec
 from brdfkit.spectral.bands import Bands
-from brdfkit.terms.fresnel import schlick
+from brdfkit.terms.fresnel import schlick, schlick_reflectance
 
 
 def _ngan_ashikhmin_shirley(a, b, p, bbm_literal):
@@ -85,7 +90,17 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     )
 
     def _eval(self, wi, wo, bands, p):
+        """ρ_s + ρ_d, the reference form of :meth:`_eval_compiled`."""
         return self._specular(wi, wo, p) + self._diffuse(wi, wo, p)
+
+    def _eval_compiled(self, wi, wo, bands, p):
+        real, nb, nu, nv = wi.dtype.type, len(bands), p["nu"], p["nv"]
+        d = (28 / (23 * np.pi)) * p["rd"] * (1 - p["rs"])
+        return run_pairs(_kernel(), wi, wo, nb, band_factor(p["ks"], nb, real),
+                         band_factor(p["rs"], nb, real), band_factor(d, nb, real), real(nu),
+                         real(nv), bool(real(nu) == int(real(nu)) and 0 <= nu <= 1024),
+                         real(np.sqrt((nu + 1) * (nv + 1)) / (2 * np.pi)),
+                         real(UNDERFLOW[real]))
 
     @staticmethod
     def _exponent(h, nu, nv):
@@ -137,3 +152,60 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     def export_pieces(self):
         p = self._rgb_values()
         return pieces.phong_like(self.name, p["rd"], p["rs"], p["nu"], p["nv"])
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------
+prange = range  # numba's prange in the compiled namespace
+
+
+def _ashikhmin_shirley_kernel(wi, wo, ks, rs, d, nu, nv, whole, scale, underflow, out, tol,
+                              real):
+    """``d``: 28/(23π) rd (1 - rs) on each band; ``scale``: sqrt((nu+1)(nv+1))/(2π);
+    (n·h)^e: where nu = nv, e = nu, by :func:`brdfkit.models.kernels.power` for a whole nu
+    up to 1024 (``whole``), else exp(e ln(n·h)) (numba's pow took ~60 ns a call, twice log
+    and exp); 0 where 2 e (1 - n·h)/(1 + n·h) exceeds ``underflow`` (ln x <= 2 (x - 1)/(x + 1)
+    for 0 < x <= 1, so (n·h)^e < exp(-underflow) there) or e ln(n·h) < -``underflow``
+    (:data:`brdfkit.models.ward.UNDERFLOW`)."""
+    pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            xi, yi, zi, zo = wi[i], wi[i + U(1)], wi[i + U(2)], wo[i + U(2)]
+            x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + zo
+            r = np.sqrt(x * x + y * y + z * z)
+            hx, hy, hz = x / r, y / r, z / r
+            kh = xi * hx + yi * hy + zi * hz
+            sx, sy = hx * hx, hy * hy
+            sin2 = sx + sy
+            e = (nu * sx + nv * sy) / sin2 if sin2 > real(0) else real(0)
+            nh = max(hz, real(0))
+            lobe_h = real(0)  # (n·h)^e; 0 where a bound puts it below exp(-underflow)
+            if real(2) * e * (real(1) - nh) < underflow * (real(1) + nh):
+                if nu == nv and whole:  # e = nu
+                    lobe_h = power(nh, nu, real)
+                else:
+                    t = e * np.log(nh)
+                    lobe_h = np.exp(t) if t > -underflow else real(0)
+            lobe = scale * lobe_h / (real(4) * kh * max(zi, zo))
+            mi, mo = real(1) - zi / real(2), real(1) - zo / real(2)
+            mi2, mo2 = mi * mi, mo * mo
+            a = (real(1) - mi2 * mi2 * mi) * (real(1) - mo2 * mo2 * mo)
+            c = min(max(kh, real(0)), real(1))
+            above = (zi > real(0)) & (zo > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for b in range(nb):
+                v = lobe * (ks[b] * schlick_reflectance(c, rs[b], real)) + d[b] * a
+                out[p * nb + b] = v if above else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _kernel():
+    return compile_kernels(globals(), [_ashikhmin_shirley_kernel],
+                           inline=[not_unit, power, schlick_reflectance],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

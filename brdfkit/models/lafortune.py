@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.models import pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, U, band_factor, not_unit, power, run_pairs
+from brdfkit.models.lobes import write_bands
 from brdfkit.models.registry import register
+from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.params import ParameterSpec
 
 LOBE_SPECS = (
@@ -93,6 +98,8 @@ class Lafortune(BRDFModel):
         return out
 
     def _eval(self, wi, wo, bands, p):
+        """kd/π + Σ_k ρ_k max(0, C_k·(u∘v))^{n_k}, the reference form of
+        :meth:`_eval_compiled`."""
         uv = wi * wo
         f = p["kd"] / np.pi
         for k in range(1, self.lobes + 1):
@@ -101,6 +108,55 @@ class Lafortune(BRDFModel):
             f = f + p[f"rho{k}"] * lobe[..., None]
         return np.broadcast_to(f, (*uv.shape[:-1], len(bands)))
 
+    def _eval_compiled(self, wi, wo, bands, p):
+        real, nb, ks = wi.dtype.type, len(bands), range(1, self.lobes + 1)
+        c = np.array([[p[f"cx{k}"], p[f"cy{k}"], p[f"cz{k}"]] for k in ks], real).reshape(-1)
+        n = np.array([p[f"n{k}"] for k in ks], real)
+        rho = np.concatenate([band_factor(p[f"rho{k}"], nb, real) for k in ks])
+        return run_pairs(_kernel(), wi, wo, nb, band_factor(p["kd"] / np.pi, nb, real), c, n,
+                         rho)
+
     def export_pieces(self):
         p = self._rgb_values()
         return pieces.phong_like(self.name, p["kd"], p["rho1"], p["n1"])
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------
+prange = range  # numba's prange in the compiled namespace
+
+
+def _lafortune_kernel(wi, wo, kd, c, n, rho, out, tol, real):
+    """c: (Cx, Cy, Cz) of each lobe, flat; n: the exponents; rho: each lobe's bands, flat."""
+    pairs, nb, lobes = U(wi.shape[0] // 3), U(kd.shape[0]), U(n.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        lobe = np.empty(lobes, real)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            ux, uy = wi[i] * wo[i], wi[i + U(1)] * wo[i + U(1)]
+            uz = wi[i + U(2)] * wo[i + U(2)]
+            for k in range(lobes):
+                j = U(3) * k
+                t = ux * c[j] + uy * c[j + U(1)] + uz * c[j + U(2)]
+                lobe[k] = power(max(t, real(0)), n[k], real)
+            above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            if lobes == U(1):
+                write_bands(out, p * nb, nb, kd, rho, lobe[0], above, real)
+                continue
+            for b in range(nb):
+                v = kd[b]
+                for k in range(lobes):
+                    v = v + rho[k * nb + b] * lobe[k]
+                out[p * nb + b] = v if above else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _kernel():
+    return compile_kernels(globals(), [_lafortune_kernel], inline=[not_unit, power, write_bands],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

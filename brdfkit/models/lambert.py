@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.models import pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, U, band_factor, not_unit, run_pairs
 from brdfkit.models.registry import register
+from brdfkit.parallel import compile_kernels
 from brdfkit.params import ParameterSpec
 
 
@@ -38,8 +42,40 @@ class Lambert(BRDFModel):
     )
 
     def _eval(self, wi, wo, bands, p):
+        """albedo/π, the reference form of :meth:`_eval_compiled`."""
         shape = np.broadcast_shapes(wi.shape[:-1], wo.shape[:-1])
         return np.broadcast_to(p["albedo"] / np.pi, (*shape, len(bands)))
 
+    def _eval_compiled(self, wi, wo, bands, p):
+        nb = len(bands)
+        return run_pairs(_kernel(), wi, wo, nb, band_factor(p["albedo"] / np.pi, nb,
+                                                            wi.dtype.type))
+
     def export_pieces(self):
         return [pieces.diffuse(self._rgb_values()["albedo"], True, "exact")]
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------
+prange = range  # numba's prange in the compiled namespace
+
+
+def _lambert_kernel(wi, wo, a, out, tol, real):
+    pairs, nb = U(wi.shape[0] // 3), U(a.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for c in range(nb):
+                out[p * nb + c] = a[c] if above else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _kernel():
+    return compile_kernels(globals(), [_lambert_kernel], inline=[not_unit], rows=3)[0]

@@ -119,3 +119,12 @@ class HalfVectorSampling:
             lobe = np.where(h[..., 2] > 0, self._pdf_h(h), 0.0) * half_vector_jacobian(wi, wo, h)
         lobe = np.where(np.isfinite(lobe), lobe, 0.0)
         return mixture_pdf(wi, self._fraction(), lobe)
+
+
+# compiled-kernel pieces shared by the lobe models' kernels ------------------------------
+def write_bands(out, j, nb, a, b, lobe, above, real):
+    """out[j + c] = a[c] + b[c] lobe for each band c < nb, 0 where not ``above``: the band
+    loop of a model f = a + b lobe (a diffuse term plus one scalar lobe), inlined into its
+    compiled kernel."""
+    for c in range(nb):
+        out[j + c] = a[c] + b[c] * lobe if above else real(0)

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.geometry.vectors import dot, reflect
 from brdfkit.models import pieces
 from brdfkit.models.base import BRDFModel
-from brdfkit.models.lobes import MirrorLobeSampling, mean_weights
+from brdfkit.models.kernels import BLOCK, U, band_factor, not_unit, power, run_pairs
+from brdfkit.models.lobes import MirrorLobeSampling, mean_weights, write_bands
 from brdfkit.models.registry import register
+from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.params import ParameterSpec
 
 
@@ -53,9 +57,15 @@ class ModifiedPhong(MirrorLobeSampling, BRDFModel):
     )
 
     def _eval(self, wi, wo, bands, p):
+        """kd/π + ks (n+2)/(2π) max(0, R·V)^n, the reference form of :meth:`_eval_compiled`."""
         n = p["n"]
         lobe = (n + 2) / (2 * np.pi) * np.maximum(dot(reflect(wi), wo), 0.0) ** n
         return p["kd"] / np.pi + p["ks"] * lobe[..., None]
+
+    def _eval_compiled(self, wi, wo, bands, p):
+        real, nb, n = wi.dtype.type, len(bands), p["n"]
+        return run_pairs(_kernel(), wi, wo, nb, band_factor(p["kd"] / np.pi, nb, real),
+                         band_factor(p["ks"], nb, real), real(n), real((n + 2) / (2 * np.pi)))
 
     def _weights(self):
         kd, ks = mean_weights(self.params, "kd", "ks")
@@ -64,3 +74,32 @@ class ModifiedPhong(MirrorLobeSampling, BRDFModel):
     def export_pieces(self):
         p = self._rgb_values()
         return pieces.phong_like(self.name, p["kd"], p["ks"], p["n"])
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------
+prange = range  # numba's prange in the compiled namespace
+
+
+def _modified_phong_kernel(wi, wo, kd, ks, n, scale, out, tol, real):
+    pairs, nb = U(wi.shape[0] // 3), U(kd.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            zi, zo = wi[i + U(2)], wo[i + U(2)]
+            rv = max(-wi[i] * wo[i] - wi[i + U(1)] * wo[i + U(1)] + zi * zo, real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            write_bands(out, p * nb, nb, kd, ks, scale * power(rv, n, real),
+                        (zi > real(0)) & (zo > real(0)), real)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _kernel():
+    return compile_kernels(globals(), [_modified_phong_kernel],
+                           inline=[not_unit, power, write_bands],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.models import pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, CHUNK, U, band_factor, not_unit, run_pairs
 from brdfkit.models.registry import register
+from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.params import ParameterSpec
 
 
@@ -78,6 +82,8 @@ class OrenNayar(BRDFModel):
     )
 
     def _eval(self, wi, wo, bands, p):
+        """The full or qualitative form of the class docstring, the reference form of
+        :meth:`_eval_compiled`."""
         rho, s = p["albedo"], p["sigma"] ** 2
         ti = np.arccos(np.clip(wi[..., 2], -1.0, 1.0))
         to = np.arccos(np.clip(wo[..., 2], -1.0, 1.0))
@@ -96,6 +102,119 @@ class OrenNayar(BRDFModel):
         f = rho / np.pi * direct[..., None] + (rho ** 2 / np.pi) * inter[..., None]
         return np.maximum(f, 0.0)
 
+    def _eval_compiled(self, wi, wo, bands, p):
+        real, nb = wi.dtype.type, len(bands)
+        rho, s = p["albedo"], p["sigma"] ** 2
+        constants = (1 - 0.5 * s / (s + 0.33), 0.45 * s / (s + 0.09), 0.125 * s / (s + 0.09),
+                     0.17 * s / (s + 0.13))
+        return run_pairs(_kernel(), wi, wo, nb, band_factor(rho / np.pi, nb, real),
+                         band_factor(rho ** 2 / np.pi, nb, real),
+                         *(real(c) for c in constants), p["form"] == "full")
+
     def export_pieces(self):
         return [pieces.diffuse(self._rgb_values()["albedo"], False,
                                "Oren-Nayar as Lambertian with its albedo (approximate)")]
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------
+prange = range  # numba's prange in the compiled namespace
+_ASIN_P = (1.66666666666666657415e-01, -3.25565818622400915405e-01, 2.01212532134862925881e-01,
+           -4.00555345006794114027e-02, 7.91534994289814532176e-04, 3.47933107596021167570e-05)
+_ASIN_Q = (-2.40339491173441421878e+00, 2.02094576023350569471e+00,
+           -6.88283971605453293030e-01, 7.70381505559019352791e-02)
+
+
+def _asin_rational(z, real):
+    """R(z) of fdlibm's asin/acos (e_asin.c, Sun Microsystems 1993): asin(x) = x + x R(x²)
+    on [0, 1/2]."""
+    p0, p1, p2, p3, p4, p5 = _ASIN_P
+    q1, q2, q3, q4 = _ASIN_Q
+    p = z * (real(p0) + z * (real(p1) + z * (real(p2) + z * (real(p3) + z * (real(p4)
+                                                                             + z * real(p5))))))
+    return p / (real(1) + z * (real(q1) + z * (real(q2) + z * (real(q3) + z * real(q4)))))
+
+
+def acos01(x, real):
+    """acos(x) for x in [0, 1] as fdlibm computes it (π/2 - asin(x) to 1/2, 2 asin(sqrt((1 -
+    x)/2)) above; within 1 ulp of np.arccos in float64), in arithmetic and one sqrt, so that a
+    loop calling it vectorizes (libm's acos does not)."""
+    small = real(np.pi / 2) - (x + x * _asin_rational(x * x, real))
+    z = (real(1) - x) * real(0.5)
+    s = np.sqrt(z)
+    large = real(2) * (s + s * _asin_rational(z, real))
+    return small if x <= real(0.5) else large
+
+
+def _cosines(wi, wo, i, real):
+    """cos α, cos β (α = max(θi, θo), β = min), sin α, sin β, cos Δ (0 where either direction
+    is the normal) and whether both directions are above the horizon, for the pair at i."""
+    xi, yi, xo, yo = wi[i], wi[i + U(1)], wo[i], wo[i + U(1)]
+    zi = min(max(wi[i + U(2)], real(-1)), real(1))
+    zo = min(max(wo[i + U(2)], real(-1)), real(1))
+    ca, cb = min(zi, zo), max(zi, zo)
+    sa = np.sqrt((real(1) - ca) * (real(1) + ca))
+    sb = np.sqrt((real(1) - cb) * (real(1) + cb))
+    norm = np.sqrt((xi * xi + yi * yi) * (xo * xo + yo * yo))
+    cd = (xi * xo + yi * yo) / norm
+    cd = min(max(cd, real(-1)), real(1)) if norm > real(0) else real(0)
+    return ca, cb, sa, sb, cd, (zi > real(0)) & (zo > real(0))
+
+
+def _oren_nayar_kernel(wi, wo, a, b, c1, b0, c3, k2, full, out, tol, real):
+    """f = max(0, a direct + b inter) (full) or a (c1 + b0 max(0, cos Δ) sin α tan β)
+    (qualitative), with a = ρ/π, b = ρ²/π, c1 = C1 = A, b0 = B = 0.45 s/(s+0.09),
+    c3 = 0.125 s/(s+0.09), k2 = 0.17 s/(s+0.13). Sines and tangents come from the cosines
+    (tan((α+β)/2) = (sin α + sin β)/(cos α + cos β)), α and β of the full form from
+    :func:`acos01`; per chunk of pairs, one vectorizable loop computes direct and inter,
+    a second writes the bands."""
+    pairs, nb = U(wi.shape[0] // 3), U(a.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad_here = real(0)
+        direct, inter = np.empty(CHUNK, real), np.empty(CHUNK, real)
+        ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
+        start = task * U(BLOCK)
+        for lo in range(start, min(pairs, start + U(BLOCK)), U(CHUNK)):
+            m = min(pairs, lo + U(CHUNK)) - lo
+            if full:
+                for q in range(m):
+                    i = U(3) * (lo + q)
+                    ca, cb, sa, sb, cd, ok[q] = _cosines(wi, wo, i, real)
+                    alpha = acos01(max(ca, real(0)), real)
+                    beta = acos01(max(cb, real(0)), real)
+                    bp = real(2) * beta / real(np.pi)
+                    c2 = b0 * (sa if cd >= real(0) else sa - bp * bp * bp)
+                    t = real(4) * alpha * beta / real(np.pi ** 2)
+                    direct[q] = (c1 + cd * c2 * (sb / cb) + (real(1) - abs(cd))
+                                 * (c3 * (t * t)) * ((sa + sb) / (ca + cb)))
+                    inter[q] = k2 * (real(1) - cd * (bp * bp))
+                    bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            else:
+                for q in range(m):
+                    i = U(3) * (lo + q)
+                    ca, cb, sa, sb, cd, ok[q] = _cosines(wi, wo, i, real)
+                    direct[q] = c1 + b0 * max(cd, real(0)) * sa * (sb / cb)
+                    bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for q in range(m):
+                bad_here += bad[q]
+            for q in range(m):
+                j = (lo + q) * nb
+                if not ok[q]:
+                    for c in range(nb):
+                        out[j + c] = real(0)
+                elif full:
+                    for c in range(nb):
+                        out[j + c] = max(a[c] * direct[q] + b[c] * inter[q], real(0))
+                else:
+                    for c in range(nb):
+                        out[j + c] = a[c] * direct[q]
+        not_units[task] = bad_here
+    return int(not_units.sum())
+
+
+@functools.cache
+def _kernel():
+    return compile_kernels(globals(), [_oren_nayar_kernel],
+                           inline=[not_unit, _asin_rational, acos01, _cosines],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]
