@@ -4,6 +4,7 @@ needs."""
 
 from __future__ import annotations
 
+import functools
 import math
 from functools import lru_cache
 
@@ -12,8 +13,9 @@ from scipy import special
 
 from brdfkit.geometry.mixture import mixture_sample
 from brdfkit.geometry.vectors import reflect, spherical_to_cartesian
-from brdfkit.models import pieces
+from brdfkit.models import kernels, pieces
 from brdfkit.models.base import BRDFModel, resolve_values
+from brdfkit.models.kernels import BLOCK, U, not_unit
 from brdfkit.models.lobes import half_vector_jacobian, upper_half_vector
 from brdfkit.models.registry import make_model, register
 from brdfkit.params import ParameterSpec
@@ -333,6 +335,16 @@ class BagherSGD(BRDFModel):
              / (4.0 * wi[..., 2] * wo[..., 2])[..., None])
         return np.where(np.isfinite(f), f, 0.0)
 
+    def _eval_compiled(self, wi, wo, bands, p):
+        """:meth:`_eval` in one compiled pass (:func:`_sgd_kernel`): D, the two G1 and F
+        once per distinct set of their per-band parameters (:func:`sgd_kernel_inputs`)."""
+        real = wi.dtype.type
+        inputs = sgd_kernel_inputs(p, len(bands))
+        return kernels.run_pairs(_sgd_kernel_compiled(), wi, wo, len(bands),
+                                 kernels.band_factor(p["ks"], len(bands), real),
+                                 *(np.ascontiguousarray(x, real) for x in inputs[:3]),
+                                 *inputs[3:])
+
     # sampling ---------------------------------------------------------------
     def _components(self) -> tuple[list[tuple[float, float]], list[float]]:
         """The distinct (α, p) of the RGB bands and their weights (1/3 per band)."""
@@ -379,3 +391,118 @@ class BagherSGD(BRDFModel):
                             note=f"{self.name}: SGD as Beckmann alpha sqrt(mean alpha) = "
                                  f"{m:.4g}, Schlick F0 = F0 - F1, Smith masking in place of "
                                  "the fitted G1 (approximate)")]
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; the calling convention of
+# kernels.run_pairs): BagherSGD._eval on one pair at a time ---------------------------------
+prange = range  # numba's prange in the compiled namespace
+ONE_MARGIN = 2.0**-56
+"""Λ (e^(c (θ - θ0)^k) - 1) below which G1 = 1 - that rounds to 1 in float64 (half its ulp
+below 1 is 2^-54; a factor 4 to spare)."""
+
+
+def _groups(*columns) -> tuple[np.ndarray, np.ndarray]:
+    """(the distinct rows (m, len(columns)) of the per-band columns, each band's row)."""
+    rows, which = np.unique(np.stack(np.broadcast_arrays(*columns), -1), axis=0,
+                            return_inverse=True)
+    return rows, which.reshape(-1).astype(np.int64)
+
+
+def sgd_kernel_inputs(p, nb: int) -> tuple[np.ndarray, ...]:
+    """The tables of :func:`_sgd_kernel`: D rows (α, -p, log K - log π); G1 rows (cos θ
+    below which G1 is exactly 1, θ0, k, c, -Λ); F rows (F0, F1); then each band's row of
+    each. Below the cosine limit G1 = 1 - Λ (e^(c (θ - θ0)^k) - 1) rounds to 1
+    (:data:`ONE_MARGIN`): there θ - θ0 < ((log(ONE_MARGIN / Λ) - log c) / k) (less 1e-9 of
+    it), which the kernel tests on cos θ without arccos, pow or exp."""
+    f = np.float64
+    alpha, shape = (np.broadcast_to(np.asarray(p[k], f), (nb,)) for k in ("alpha", "p"))
+    lam, c, k, theta0 = (np.broadcast_to(np.asarray(p[n], f), (nb,))
+                         for n in ("Lambda", "c", "k", "theta0"))
+    d_rows, d_of = _groups(alpha, -shape, sgd_log_normalization(alpha, shape) - math.log(math.pi))
+    with np.errstate(all="ignore"):
+        reach = np.where(lam > 0, np.exp((np.log(ONE_MARGIN / lam) - np.log(c)) / k), 0.0)
+        limit = theta0 + reach * (1 - 1e-9)
+        cos_limit = np.where(limit <= 0, np.inf, np.where(limit >= np.pi, -np.inf,
+                                                           np.cos(np.clip(limit, 0, np.pi))))
+    g_rows, g_of = _groups(cos_limit, theta0, k, c, -lam)
+    f_rows, f_of = _groups(p["f0"], p["f1"])
+    return d_rows, g_rows, f_rows, d_of, g_of, f_of
+
+
+def sgd_shadowing(cos_theta, rows, j, real):
+    """G1 of :func:`shadowing_g1` for one direction and row j of the G1 table (read entry
+    by entry: a row view would count references in the loop)."""
+    if cos_theta > rows[j, 0]:
+        return real(1)
+    m = np.arccos(min(max(cos_theta, real(-1)), real(1))) - rows[j, 1]
+    y = rows[j, 3] * max(m, real(1e-300)) ** rows[j, 2]
+    em = y * (real(1) + y * (real(0.5) + y * real(1 / 6))) if y < real(1e-5) else np.expm1(y)
+    return max(em * rows[j, 4] + real(1), real(0))
+
+
+def sgd_density(tan2, rows, j, real):
+    """D of :func:`sgd_d` for tan²θh = tan2 and row j of the D table: K/π e^(-t) t^(-p)
+    (1 + tan²θh)², in the log form of sgd_d where that is near the underflow or not
+    finite."""
+    alpha, neg_p, log_k = rows[j, 0], rows[j, 1], rows[j, 2]
+    t = tan2 / alpha + alpha
+    if neg_p == real(-0.5):
+        tp = real(1) / np.sqrt(t)
+    elif neg_p == real(0):
+        tp = real(1)
+    else:
+        tp = t ** neg_p
+    one_plus = real(1) + tan2
+    d = np.exp(log_k - t) * tp * (one_plus * one_plus)
+    if not d > real(1e-280):  # (and NaN)
+        d = np.exp(np.log(t) * neg_p - t + real(2) * np.log1p(tan2) + log_k)
+        d = d if abs(d) < real(np.inf) else real(0)
+    return d
+
+
+def _sgd_kernel(wi, wo, ks, d_rows, g_rows, f_rows, d_of, g_of, f_of, out, tol, real):
+    """ks F D G1(θi) G1(θo) / (4 cos θi cos θo) (:meth:`BagherSGD._eval`), 0 below the
+    horizon and where it is not finite."""
+    pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
+    nd, ng, nf = d_rows.shape[0], g_rows.shape[0], f_rows.shape[0]
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        d, g, fr = np.empty(nd, real), np.empty(ng, real), np.empty(nf, real)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            ci, co = wi[i + U(2)], wo[i + U(2)]
+            bx, by, bz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], ci + co
+            hz2 = bz * bz
+            tan2 = (bx * bx + by * by) / hz2
+            cos_d = (wi[i] * bx + wi[i + U(1)] * by + ci * bz) / np.sqrt(
+                hz2 + bx * bx + by * by)
+            cd = min(max(cos_d, real(0)), real(1))
+            m = real(1) - cd
+            m5 = m * m * m * m * m
+            for j in range(nd):
+                d[j] = sgd_density(tan2, d_rows, j, real)
+            for j in range(ng):
+                g[j] = sgd_shadowing(ci, g_rows, j, real) * sgd_shadowing(co, g_rows, j, real)
+            for j in range(nf):
+                f0, f1 = f_rows[j, 0], f_rows[j, 1]
+                fr[j] = max(f0 + (real(1) - f0) * m5 - f1 * cd, real(0))
+            den = real(4) * ci * co
+            above = (ci > real(0)) & (co > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for b in range(nb):
+                v = ks[b] * fr[f_of[b]] * d[d_of[b]] * g[g_of[b]] / den
+                out[p * nb + b] = v if above & (abs(v) < real(np.inf)) else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _sgd_kernel_compiled():
+    from brdfkit.parallel import FAST_MATH, compile_kernels
+
+    return compile_kernels(globals(), [_sgd_kernel],
+                           inline=[not_unit, sgd_shadowing, sgd_density],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from functools import lru_cache
 
 import numpy as np
@@ -9,15 +10,16 @@ import numpy as np
 from brdfkit.geometry.mixture import mixture_sample
 from brdfkit.geometry.quadrature import cosine_hemisphere, cosine_hemisphere_pdf
 from brdfkit.geometry.vectors import reflect
-from brdfkit.models import pieces
+from brdfkit.models import kernels, pieces
 from brdfkit.models.base import BRDFModel, resolve_values
+from brdfkit.models.kernels import BLOCK, U, not_unit
 from brdfkit.models.lobes import half_vector_jacobian, upper_half_vector
 from brdfkit.models.registry import register
 from brdfkit.params import ParameterSpec
 from brdfkit.spectral.bands import Bands
 from brdfkit.spectral.colorimetry import spectrum_to_xyz
 from brdfkit.terms.distribution import GGX
-from brdfkit.terms.fresnel import dielectric
+from brdfkit.terms.fresnel import dielectric, dielectric_rs_rp
 
 LUMINANCE_RGB = {"disney": (0.3, 0.6, 0.1), "rec709": (0.212671, 0.715160, 0.072169)}
 """Luminance weights on linear RGB: the BRDF Explorer shader's approximation, and the
@@ -73,23 +75,27 @@ def tint_color(base, kind: str, bands: Bands) -> np.ndarray:
     return base / lum if lum > 0 else np.ones(len(bands))
 
 
-def _schlick_weight(c):
-    m = np.clip(1.0 - c, 0.0, 1.0)
+# elementwise formulas (numpy arrays or numba scalars, constants through ``real``, as in
+# brdfkit.terms.fresnel), read by Disney._eval and compiled in its kernel
+def _schlick_weight(c, real=np.float64):
+    """Schlick's weight (1 - c)⁵, 1 - c clipped to [0, 1]."""
+    m = np.minimum(np.maximum(real(1) - c, real(0)), real(1))
     m2 = m * m
     return m2 * m2 * m
 
 
-def _visibility(x, y, z, ax, ay):
+def _visibility(x, y, z, ax, ay, real=np.float64):
     """G1(w) / (2 cos θ) of GGX for w = (x, y, z), 1 / (z + sqrt((αx x)² + (αy y)² + z²)):
     the shader's smithG_GGX_aniso (smithG_GGX where αx = αy), finite at grazing."""
     ax_x, ay_y = ax * x, ay * y
-    return 1.0 / (z + np.sqrt(ax_x * ax_x + ay_y * ay_y + z * z))
+    return real(1) / (z + np.sqrt(ax_x * ax_x + ay_y * ay_y + z * z))
 
 
-def _gtr1(cos_h, alpha):
+def _gtr1(cos_h, alpha, real=np.float64):
     """The normalized GTR1 distribution, Eq. (4) of the notes' appendix B.2."""
     a2 = alpha * alpha
-    return (a2 - 1.0) / (np.pi * np.log(a2) * (1.0 + (a2 - 1.0) * cos_h * cos_h))
+    return (a2 - real(1)) / (real(np.pi) * np.log(a2)
+                             * (real(1) + (a2 - real(1)) * cos_h * cos_h))
 
 
 def _gtr1_sample(u, alpha):
@@ -100,6 +106,25 @@ def _gtr1_sample(u, alpha):
     sin_t = np.sqrt(1.0 - cos2)
     phi = 2 * np.pi * u[..., 0]
     return np.stack([sin_t * np.cos(phi), sin_t * np.sin(phi), np.sqrt(cos2)], -1)
+
+
+def _colours(p, bands) -> tuple[np.ndarray, tuple[float, float]]:
+    """The colours c_k (4, nb) of f = Σ_k s_k c_k (:meth:`Disney._eval`): the diffuse
+    (1 - m) C/π, the sheen colour, the F0 share (1 - FH) and 1 (what reaches 1 at grazing);
+    and the weights of F_exact and FH in that last factor with fresnel=dielectric."""
+    base = np.broadcast_to(np.asarray(p["base_color"], dtype=np.float64), (len(bands),))
+    m, st = p["metallic"], p["specular_tint"]
+    tint = tint_color(base, p["luminance"], bands)
+    colors = np.zeros((4, len(bands)))
+    colors[0] = ((1.0 - m) / np.pi) * base
+    colors[1] = (1.0 - m) * p["sheen"] * (1.0 + p["sheen_tint"] * (tint - 1.0))
+    f0_dielectric = 0.08 * p["specular"]
+    if p["fresnel"] == "schlick":  # F0 = C_spec0, tinted dielectric and metal
+        colors[2] = (1.0 - m) * (f0_dielectric * (1.0 + st * (tint - 1.0))) + m * base
+    else:  # R0: the tinted dielectric and metallic normal reflectances
+        colors[2] = (1.0 - m) * st * f0_dielectric * tint + m * base
+    colors[3] = 1.0
+    return colors, ((1.0 - m) * (1.0 - st), (1.0 - m) * st + m)
 
 
 @register
@@ -237,9 +262,9 @@ class Disney(BRDFModel):
 
     # evaluation ---------------------------------------------------------------------
     def _eval(self, wi, wo, bands, p):
-        base = np.broadcast_to(np.asarray(p["base_color"], dtype=np.float64), (len(bands),))
-        m, r = p["metallic"], p["roughness"]
-        tint = tint_color(base, p["luminance"], bands)
+        """f = Σ_k s_k c_k (below), the reference form of :meth:`_eval_compiled`."""
+        r = p["roughness"]
+        colors, (w_exact, w_fh) = _colours(p, bands)
         lx, ly, cos_l = wi[..., 0], wi[..., 1], wi[..., 2]
         vx, vy, cos_v = wo[..., 0], wo[..., 1], wo[..., 2]
         hx, hy, hz = lx + vx, ly + vy, cos_l + cos_v
@@ -253,7 +278,6 @@ class Disney(BRDFModel):
         # diffuse (1 - m) C/π, the sheen colour, the Schlick F0 share (1 - FH) and what
         # reaches 1 at grazing (FH, the exact dielectric share, the clearcoat)
         s = np.empty((*cos_l.shape, 4))
-        colors = np.zeros((4, len(bands)))
 
         # diffuse, subsurface and sheen: the (1 - m) share
         fd90m1 = 2.0 * rc2 - 0.5
@@ -263,9 +287,7 @@ class Disney(BRDFModel):
             ss = 1.25 * (fss * (1.0 / (cos_l + cos_v) - 0.5) + 0.5)
             shape = shape + p["subsurface"] * (ss - shape)
         s[..., 0] = shape
-        colors[0] = ((1.0 - m) / np.pi) * base
         s[..., 1] = fh
-        colors[1] = (1.0 - m) * p["sheen"] * (1.0 + p["sheen_tint"] * (tint - 1.0))
 
         # specular: F D G / (4 cos_l cos_v), G / (4 cos_l cos_v) as visibilities
         ax, ay = specular_alphas(r, p["anisotropic"])
@@ -278,19 +300,11 @@ class Disney(BRDFModel):
         else:
             vis = _visibility(lx, ly, cos_l, ax, ay) * _visibility(vx, vy, cos_v, ax, ay)
         dv = d * vis
-        f0_dielectric = 0.08 * p["specular"]
-        if p["fresnel"] == "schlick":
-            # F = F0 (1 - FH) + FH, F0 = C_spec0
-            f0_tinted = f0_dielectric * (1.0 + p["specular_tint"] * (tint - 1.0))
-            colors[2] = (1.0 - m) * f0_tinted + m * base
+        if p["fresnel"] == "schlick":  # F = F0 (1 - FH) + FH, F0 = C_spec0 (colors[2])
             grazing = dv * fh
-        else:
-            # F = (1 - m)(1 - st) F_exact + R0 (1 - FH) + (m + (1 - m) st) FH, R0 the tinted
-            # and metallic normal reflectances
-            st = p["specular_tint"]
-            colors[2] = (1.0 - m) * st * f0_dielectric * tint + m * base
+        else:  # F = (1 - m)(1 - st) F_exact + R0 (1 - FH) + (m + (1 - m) st) FH
             exact = dielectric(cos_d, specular_eta(p["specular"]))
-            grazing = dv * (((1.0 - m) * (1.0 - st)) * exact + ((1.0 - m) * st + m) * fh)
+            grazing = dv * (w_exact * exact + w_fh * fh)
         s[..., 2] = dv * (1.0 - fh)
 
         # clearcoat: 0.25 clearcoat F_c D_c G_c / (4 cos_l cos_v)
@@ -300,8 +314,22 @@ class Disney(BRDFModel):
             vis_c = _visibility(lx, ly, cos_l, a, a) * _visibility(vx, vy, cos_v, a, a)
             grazing = grazing + (0.25 * p["clearcoat"]) * (0.04 + 0.96 * fh) * dc * vis_c
         s[..., 3] = grazing
-        colors[3] = 1.0
         return s @ colors
+
+    def _eval_compiled(self, wi, wo, bands, p):
+        """:meth:`_eval` in one compiled pass (:func:`_disney_kernel`), every option."""
+        real, nb, r = wi.dtype.type, len(bands), p["roughness"]
+        colors, (w_exact, w_fh) = _colours(p, bands)
+        ax, ay = specular_alphas(r, p["anisotropic"])
+        gx, gy = ((0.5 + 0.5 * r) ** 2,) * 2 if p["masking"] == "remapped" else (ax, ay)
+        dielectric_f = p["fresnel"] != "schlick"
+        eta = float(specular_eta(p["specular"])) if dielectric_f else 1.0
+        return kernels.run_pairs(
+            _disney_kernel_compiled(), wi, wo, nb,
+            *(kernels.band_factor(c, nb, real) for c in colors[:3]),
+            *(real(x) for x in (r, p["subsurface"], ax, ay, np.pi * ax * ay, gx, gy)),
+            dielectric_f, *(real(x) for x in (w_exact, w_fh, eta, 0.25 * p["clearcoat"],
+                                              clearcoat_alpha(p["clearcoat_gloss"]))))
 
     # sampling -----------------------------------------------------------------------
     def _sampling(self):
@@ -375,3 +403,71 @@ class Disney(BRDFModel):
                                    note=f"{self.name}: clearcoat GTR1 of alpha {ac:.4g} as GGX, "
                                         "G of its own alpha (approximate)"))
         return out
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; the calling convention of
+# kernels.run_pairs): Disney._eval on one pair at a time ------------------------------------
+prange = range  # numba's prange in the compiled namespace
+
+
+def _disney_kernel(wi, wo, c0, c1, c2, r, sub, ax, ay, d_norm, gx, gy, dielectric_f, w_exact,
+                   w_fh, eta, coat, coat_alpha, out, tol, real):
+    """s0 c0 + s1 c1 + s2 c2 + s3 of :meth:`Disney._eval` (d_norm = π αx αy; gx, gy: the
+    specular G's alphas; coat = 0.25 clearcoat), 0 below the horizon."""
+    pairs, nb = U(wi.shape[0] // 3), U(c0.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    g_coat = real(CLEARCOAT_G_ALPHA)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            lx, ly, cos_l = wi[i], wi[i + U(1)], wi[i + U(2)]
+            vx, vy, cos_v = wo[i], wo[i + U(1)], wo[i + U(2)]
+            hx, hy, hz = lx + vx, ly + vy, cos_l + cos_v
+            inv = real(1) / np.sqrt(hx * hx + hy * hy + hz * hz)
+            hx, hy, cos_h = hx * inv, hy * inv, hz * inv
+            cos_d = min(lx * hx + ly * hy + cos_l * cos_h, real(1))
+            fl, fv = _schlick_weight(cos_l, real), _schlick_weight(cos_v, real)
+            fh = _schlick_weight(cos_d, real)
+            rc2 = r * cos_d * cos_d
+            fd90m1 = real(2) * rc2 - real(0.5)
+            shape = (real(1) + fd90m1 * fl) * (real(1) + fd90m1 * fv)
+            if sub > real(0):
+                fss = (real(1) + (rc2 - real(1)) * fl) * (real(1) + (rc2 - real(1)) * fv)
+                ss = real(1.25) * (fss * (real(1) / (cos_l + cos_v) - real(0.5)) + real(0.5))
+                shape = shape + sub * (ss - shape)
+            sx, sy = hx / ax, hy / ay
+            t = sx * sx + sy * sy + cos_h * cos_h
+            dv = (real(1) / (d_norm * t * t) * _visibility(lx, ly, cos_l, gx, gy, real)
+                  * _visibility(vx, vy, cos_v, gx, gy, real))
+            if dielectric_f:
+                rs, rp = dielectric_rs_rp(min(abs(cos_d), real(1)),
+                                          eta if cos_d >= real(0) else real(1) / eta, real)
+                grazing = dv * (w_exact * (real(0.5) * (rs + rp)) + w_fh * fh)
+            else:
+                grazing = dv * fh
+            spec = dv * (real(1) - fh)
+            if coat > real(0):
+                vis_c = (_visibility(lx, ly, cos_l, g_coat, g_coat, real)
+                         * _visibility(vx, vy, cos_v, g_coat, g_coat, real))
+                grazing = grazing + (coat * (real(0.04) + real(0.96) * fh)
+                                     * _gtr1(cos_h, coat_alpha, real) * vis_c)
+            above = (cos_l > real(0)) & (cos_v > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for k in range(nb):
+                v = shape * c0[k] + fh * c1[k] + spec * c2[k] + grazing
+                out[p * nb + k] = v if above else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _disney_kernel_compiled():
+    from brdfkit.parallel import FAST_MATH, compile_kernels
+
+    return compile_kernels(globals(), [_disney_kernel],
+                           inline=[not_unit, dielectric_rs_rp, _schlick_weight, _visibility,
+                                   _gtr1],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

@@ -19,14 +19,16 @@ equations.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.geometry.vectors import reflect
-from brdfkit.models import pieces
+from brdfkit.models import kernels, pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, U, not_unit, power
 from brdfkit.models.lobes import half_vector_jacobian, upper_half_vector
 from brdfkit.models.registry import make_model, register
 from brdfkit.params import ParameterSpec
@@ -189,6 +191,14 @@ class LowSmooth(BRDFModel):
         lobe = s * _fresnel(cos_d, p["eta"])
         return (np.asarray(p["ks"]) / smooth_normalization(b, c)) * lobe[..., None]
 
+    def _eval_compiled(self, wi, wo, bands, p):
+        """:meth:`_eval` in one compiled pass (:func:`_low_smooth_kernel`)."""
+        real, b, c = wi.dtype.type, p["b"], p["c"]
+        scale = kernels.band_factor(np.asarray(p["ks"]) / smooth_normalization(b, c),
+                                    len(bands), real)
+        return kernels.run_pairs(_kernels()[0], wi, wo, len(bands), scale, real(b), real(c),
+                                 real(p["eta"]))
+
     # sampling: the paper's disc sampler (class doc) -------------------------------------
     def _disc(self, wo):
         """(B, ro² = sin²θo, L1) for outgoing directions wo, L1 = ∫_disc dA / (1 + B |p +
@@ -327,6 +337,14 @@ class LowMicrofacet(BRDFModel):
         lobe = np.where(np.isfinite(lobe) & (cos_h > 0), lobe, 0.0)
         return (np.asarray(p["ks"]) / (4.0 * abc_normalization(b, c))) * lobe[..., None]
 
+    def _eval_compiled(self, wi, wo, bands, p):
+        """:meth:`_eval` in one compiled pass (:func:`_low_microfacet_kernel`)."""
+        real, b, c = wi.dtype.type, p["b"], p["c"]
+        scale = kernels.band_factor(np.asarray(p["ks"]) / (4.0 * abc_normalization(b, c)),
+                                    len(bands), real)
+        return kernels.run_pairs(_kernels()[1], wi, wo, len(bands), scale, real(b), real(c),
+                                 real(p["eta"]))
+
     # sampling ---------------------------------------------------------------------------
     def _sample_h(self, u):
         b, c = _checked(self.params["b"], self.params["c"])
@@ -365,3 +383,77 @@ class LowMicrofacet(BRDFModel):
                             note=f"{self.name}: ABC distribution (B {p['b']:.4g}, C "
                                  f"{p['c']:.4g}) as GGX alpha {alpha:.4g} of the same "
                                  "curvature at its peak (approximate)")]
+
+
+# compiled kernels (brdfkit.parallel.compile_kernels; the calling convention of
+# kernels.run_pairs): each is the ``_eval`` above on one pair at a time ---------------------
+prange = range  # numba's prange in the compiled namespace
+
+
+def dielectric_mean(c, eta, real):
+    """(Rs + Rp) / 2 of brdfkit.terms.fresnel at cos θ = c clipped to [0, 1] (:func:`_fresnel`)."""
+    rs, rp = dielectric_rs_rp(min(max(c, real(0)), real(1)), eta, real)
+    return real(0.5) * (rs + rp)
+
+
+def _low_smooth_kernel(wi, wo, scale, b, c, eta, out, tol, real):
+    """scale (1 + B |Ip + Op|²)^(-C) F(θd) (:meth:`LowSmooth._eval`), 0 below the horizon."""
+    pairs, nb = U(wi.shape[0] // 3), U(scale.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            sx, sy = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)]
+            dx, dy = wi[i] - wo[i], wi[i + U(1)] - wo[i + U(1)]
+            s = real(1) / power(real(1) + b * (sx * sx + sy * sy), c, real)
+            cos_d = np.sqrt(max(real(1) - real(0.25) * (dx * dx + dy * dy), real(0)))
+            lobe = s * dielectric_mean(cos_d, eta, real)
+            above = (wi[i + U(2)] > real(0)) & (wo[i + U(2)] > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for k in range(nb):
+                out[p * nb + k] = scale[k] * lobe if above else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+def _low_microfacet_kernel(wi, wo, scale, b, c, eta, out, tol, real):
+    """scale D G F / (cos θi cos θo) with D = (1 + B (1 - cos θh))^(-C)
+    (:meth:`LowMicrofacet._eval`), 0 below the horizon or where it is not finite."""
+    pairs, nb = U(wi.shape[0] // 3), U(scale.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            ci, co = wi[i + U(2)], wo[i + U(2)]
+            hx, hy, hz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], ci + co
+            hxy2 = hx * hx + hy * hy
+            n = np.sqrt(hxy2 + hz * hz)
+            cos_h, cos_d = hz / n, real(0.5) * n
+            one_minus = hxy2 / (n * (n + hz))
+            lobe = (real(1) / power(real(1) + b * one_minus, c, real)
+                    * v_cavity_g(cos_h, cos_d, ci, co, real)
+                    * dielectric_mean(cos_d, eta, real) / (ci * co))
+            ok = (abs(lobe) < real(np.inf)) & (cos_h > real(0)) & (ci > real(0)) & (co > real(0))
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for k in range(nb):
+                out[p * nb + k] = scale[k] * lobe if ok else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _kernels():
+    """(low-smooth, low-microfacet) kernels, compiled (or loaded from numba's disk cache)
+    on the first call."""
+    from brdfkit.parallel import FAST_MATH, compile_kernels
+
+    return compile_kernels(globals(), [_low_smooth_kernel, _low_microfacet_kernel],
+                           inline=[not_unit, power, dielectric_rs_rp, v_cavity_g,
+                                   dielectric_mean],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)

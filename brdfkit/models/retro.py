@@ -26,11 +26,14 @@ and get f = 0.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.geometry.vectors import reflect
-from brdfkit.models import pieces
+from brdfkit.models import kernels, pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, U, not_unit, power
 from brdfkit.models.lobes import half_vector_jacobian, upper_half_vector
 from brdfkit.models.registry import register
 from brdfkit.params import ParameterSpec
@@ -75,6 +78,18 @@ class _BackVectorLobe(BRDFModel):
 
     def _quarter_d(self, t, p) -> np.ndarray:
         """D(k) / 4 as a function of t = tan²θk (0 for t = inf)."""
+        raise NotImplementedError
+
+    def _eval_compiled(self, wi, wo, bands, p):
+        """:meth:`_eval` in one compiled pass (:func:`_retro_kernel`), every cos_power."""
+        real = wi.dtype.type
+        kind, c0, c1, c2 = self._kernel_constants(p, real)
+        return kernels.run_pairs(_retro_kernel_compiled(), wi, wo, len(bands),
+                                 kernels.band_factor(p["ks"], len(bands), real), kind,
+                                 real(c0), real(c1), real(c2), real(p["cos_power"]))
+
+    def _kernel_constants(self, p, real) -> tuple[int, float, float, float]:
+        """(lobe code of :func:`quarter_d`, its three constants) in precision ``real``."""
         raise NotImplementedError
 
     # sampling ---------------------------------------------------------------
@@ -195,6 +210,10 @@ class RetroBeckmann(_BackVectorLobe):
         COS_POWER,
     )
 
+    def _kernel_constants(self, p, real):
+        a2 = p["alpha"] ** 2
+        return 0, a2, 4 * np.pi * a2, 0.0
+
     def _quarter_d(self, t, p):
         a2 = p["alpha"] ** 2
         with np.errstate(over="ignore", invalid="ignore"):
@@ -264,6 +283,14 @@ class RetroBlinn(_BackVectorLobe):
         COS_POWER,
     )
 
+    def _kernel_constants(self, p, real):
+        """c2 = n/2 where (cos²θk)^(n/2) by pow or repeated squaring, one call in place of
+        exp and log1p, is within 1e-12 (its rounding, about n/2 ulps of cos²θk, is
+        amplified by n/2; float64 up to n = 9000), else 0 (the exp-log1p form)."""
+        n = p["n"]
+        half = 0.5 * n if 0.5 * n * np.finfo(real).eps <= 1e-12 else 0.0
+        return 1, (n + 2) / (8 * np.pi), -0.5 * n, half
+
     def _quarter_d(self, t, p):
         n = p["n"]
         with np.errstate(invalid="ignore"):
@@ -278,3 +305,60 @@ class RetroBlinn(_BackVectorLobe):
         n = self.params["n"]
         log_cos = 0.5 * np.log1p(-np.minimum(k[..., 0] ** 2 + k[..., 1] ** 2, 1.0))
         return (n + 2) / (2 * np.pi) * np.exp((n + 1) * log_cos)
+
+
+# the compiled kernel (brdfkit.parallel.compile_kernels; the calling convention of
+# kernels.run_pairs): ``_BackVectorLobe._eval`` on one pair at a time -----------------------
+prange = range  # numba's prange in the compiled namespace
+
+
+def quarter_d(kind, d2, z2, c0, c1, c2, real):
+    """D(k) / 4 of the back vector with tan²θk = d2 / z2: kind 0 Beckmann, exp(-t/c0)
+    (1 + t)² / c1 (c0 = α², c1 = 4π α²); kind 1 Blinn, c0 exp(c1 log1p(t)) (c0 = (n+2)/(8π),
+    c1 = -n/2), or c0 (cos²θk)^c2 where c2 = n/2 > 0 (:meth:`RetroBlinn._kernel_constants`)
+    unless that is near the underflow, where the exp-log1p form is kept (as the readable
+    form, in the subnormals too); 0 where the exponential is 0 (t = inf included)."""
+    t = d2 / z2
+    if kind == 0:
+        e = np.exp(-t / c0)
+        return e * ((real(1) + t) * (real(1) + t)) / c1 if e > real(0) else real(0)
+    if c2 > real(0):  # float64 only (c2 = 0 in float32)
+        e = power(z2 / (z2 + d2), c2, real)
+        if e >= real(1e-290):
+            return c0 * e
+    e = np.exp(c1 * np.log1p(t))
+    return c0 * e if e > real(0) else real(0)
+
+
+def _retro_kernel(wi, wo, ks, kind, c0, c1, c2, q, out, tol, real):
+    """ks D(k)/4 (cos θi cos θo)^q of the back vector k, 0 below the horizon."""
+    pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, real)
+    for task in prange(tasks):
+        bad = real(0)
+        start = task * U(BLOCK)
+        for p in range(start, min(pairs, start + U(BLOCK))):
+            i = U(3) * p
+            ci, co = wi[i + U(2)], wo[i + U(2)]
+            dx, dy, z = wi[i] - wo[i], wi[i + U(1)] - wo[i + U(1)], ci + co
+            above = (ci > real(0)) & (co > real(0))
+            lobe = real(0)
+            if above:
+                lobe = quarter_d(kind, dx * dx + dy * dy, z * z, c0, c1, c2, real)
+                if q != real(0):
+                    lobe = lobe * power(ci * co, q, real)
+            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for k in range(nb):  # (a huge ks times lobe 0 is 0, not inf * 0)
+                out[p * nb + k] = ks[k] * lobe if lobe > real(0) else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
+
+
+@functools.cache
+def _retro_kernel_compiled():
+    from brdfkit.parallel import FAST_MATH, compile_kernels
+
+    return compile_kernels(globals(), [("_retro_kernel", _retro_kernel)],
+                           inline=[not_unit, power, quarter_d],
+                           fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]
