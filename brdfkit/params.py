@@ -401,7 +401,9 @@ def _finite_or_none(x: float):
 _FUNCTIONS = {"sqrt": np.sqrt, "exp": np.exp, "log": np.log, "abs": np.abs}
 _OPERATORS = {ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,
               ast.Div: np.divide, ast.Pow: np.power}
-_NAME = re.compile(r"(?<![\w.])[A-Za-z_][A-Za-z0-9_.]*")
+_NAME = re.compile(r"(?<![\w.])(?:[A-Za-z_]\w*(?:-[A-Za-z_]\w*)*\.)*[A-Za-z_]\w*")
+"""A parameter name: a word, after dotted prefixes that may hold hyphens (a sum's
+``ashikhmin-shirley.nu``); outside a prefix a hyphen is a minus sign (``nu-nv``)."""
 
 
 def _placeholders(expr: str, known: Mapping) -> tuple[str, dict[str, str]]:
@@ -419,7 +421,16 @@ def _placeholders(expr: str, known: Mapping) -> tuple[str, dict[str, str]]:
         key = next((k for k, v in mapping.items() if v == word), f"_p{len(mapping)}")
         mapping[key] = word
         return key
-    return _NAME.sub(sub, expr), mapping
+    return _names(known).sub(sub, expr), mapping
+
+
+def _names(known) -> re.Pattern:
+    """:data:`_NAME`, trying the known names first (longest first), so that
+    ``a-b.rd-a-b.rs`` reads as two names and a minus sign."""
+    words = sorted(map(re.escape, known), key=len, reverse=True)
+    if not words:
+        return _NAME
+    return re.compile(rf"(?<![\w.])(?:{'|'.join(words)})(?![\w.])|{_NAME.pattern}")
 
 
 def _parse(expr: str, known: Mapping):

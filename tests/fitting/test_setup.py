@@ -48,6 +48,21 @@ def test_ties_follow_their_expression_and_leave_the_vector():
     assert again.parameter("ward.alpha_y").expr == "2 * ward.alpha_x"
 
 
+def test_ties_read_hyphenated_model_names_and_minus_signs():
+    """A sum's names carry the model's name, hyphens included (``ashikhmin-shirley.nu``);
+    between plain names a hyphen is a minus sign."""
+    params = make_model("lambert+ashikhmin-shirley").params
+    params.set("ashikhmin-shirley.nv", expr="ashikhmin-shirley.nu")
+    params.set("lambert.albedo", expr="ashikhmin-shirley.rd-ashikhmin-shirley.rs")
+    x = params.to_vector()
+    names = params.vector_names()
+    x[names.index("ashikhmin-shirley.nu")] = np.log(250.0)  # log-scale entry
+    q = params.from_vector(x)
+    assert q["ashikhmin-shirley.nv"] == pytest.approx(250.0)
+    rd, rs = q["ashikhmin-shirley.rd"].numbers(), q["ashikhmin-shirley.rs"].numbers()
+    assert q["lambert.albedo"].numbers() == pytest.approx(np.subtract(rd, rs))
+
+
 def test_bad_ties_are_refused_and_change_nothing():
     params = make_model("ward").params
     params.set("alpha_y", expr="alpha_x")
