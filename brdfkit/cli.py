@@ -576,9 +576,9 @@ def _add_fit_options(p, model=True):
                        help="the model spec to fit, e.g. lambert+cook-torrance")
     p.add_argument("--loss", default="ngan", metavar="NAME",
                    help=f"loss: {', '.join(LOSS_NAMES)} (default ngan)")
-    p.add_argument("--optimizer", default="crs2+bobyqa", metavar="GLOBAL+LOCAL",
+    p.add_argument("--optimizer", default="crs2+lbfgs", metavar="GLOBAL+LOCAL",
                    help="global stage crs2|direct-l|mlsl|isres|none, then local "
-                        "bobyqa|neldermead|lbfgs (default crs2+bobyqa)")
+                        "bobyqa|neldermead|lbfgs (default crs2+lbfgs)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--cutoff", type=float, default=80.0, metavar="DEG",
                    help="leave out samples with θi or θo above this (default 80 degrees)")

@@ -8,10 +8,10 @@ digits of the SHA-256 of: the table's content hash (:func:`table_hash`), the spe
 the loss, the seed, every other keyword argument of :func:`brdfkit.fitting.fit`
 that can change the result, with fit's defaults filled in (cutoff, optimizers, their
 budgets, starts, subsample size, spectral mode, linear solving; not ``progress``),
-any extra option given (fixed or tied values, when a caller has them), and brdfkit's
-version. Change any of them, or the table's bytes, and the name changes: the fit is
-made again. The table's bands are part of its bytes. An unreadable entry counts as
-absent (fitted again and overwritten).
+any extra option given (fixed or tied values, when a caller has them), brdfkit's
+version and :data:`FIT_VERSION`. Change any of them, or the table's bytes, and the name
+changes: the fit is made again. The table's bands are part of its bytes. An unreadable
+entry counts as absent (fitted again and overwritten).
 """
 
 from __future__ import annotations
@@ -29,6 +29,10 @@ from brdfkit.files import atomic_write
 from brdfkit.fitting.driver import fit
 from brdfkit.fitting.result import FitResult
 
+FIT_VERSION = 2
+"""Raised whenever fit() may return something else for the same inputs (2: the objective's
+normal-equation loss and the gradient-based local stages of issue 15), so that fits kept
+by an older brdfkit of the same version string are made again."""
 NOT_IN_KEY = ("progress",)
 """fit() arguments that do not change the result."""
 
@@ -58,7 +62,8 @@ def fit_key(table_digest: str, spec: str, loss: str, seed: int, options=None) ->
                                       if k not in NOT_IN_KEY}}
     settings.update(loss=loss, seed=int(seed))
     text = json.dumps({"table": table_digest, "spec": spec, "fit": settings,
-                       "brdfkit": __version__}, sort_keys=True, default=str)
+                       "brdfkit": __version__, "fit_version": FIT_VERSION}, sort_keys=True,
+                      default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -21,10 +21,16 @@
    is refined on a subsample 8 times larger (same budget), then polished on
    the full table (at most 8 (dim + 1) evaluations, relative loss tolerance
    10⁻⁶), since an evaluation of a MERL-size table costs ~100 of the subsample.
-   Local optimizers: LN_BOBYQA (default), LN_NELDERMEAD, LD_LBFGS; LD_LBFGS
-   gets forward finite-difference gradients of the objective (step 10⁻⁶ ×
-   max(1, |z|) in the optimizer's coordinates), costing dim + 1 objective
-   evaluations per gradient.
+   Local optimizers: LD_LBFGS (default), LN_BOBYQA, LN_NELDERMEAD. LD_LBFGS gets the
+   exact gradient of the objective at the solved linear parameters
+   (``Objective.gradient``: Danskin's theorem, with the model's derivatives by central
+   differences of only the components an entry changes, a per-band parameter's
+   entries in one step), or forward differences of the objective (step 10⁻⁶ ×
+   max(1, |z|), dim + 1 evaluations) where the albedo constraint binds; where nlopt's
+   LBFGS fails (a line search with no descent), LN_BOBYQA goes on from its best point.
+   On the gold-metallic-paint stand-in (lambert+cook-torrance, ngan) LBFGS reached a
+   lower loss in half the evaluations of BOBYQA (232 against 441; 8.989e-4 against
+   9.027e-4), and no worse on Ngan's comparison (benchmarks/bench_fit.py).
 5. FitResult with uncertainties and covariance (``uncertainty``), every loss,
    the RMSE, and the statistics to choose between models (``stats``). The fit
    sees only the fitted part of the table: a seeded random ``holdout`` fraction
@@ -66,7 +72,7 @@ POLISH_FTOL = 1e-6
 
 
 def fit(model, table, loss: str = "ngan", *, global_optimizer: str | None = "crs2",
-        local_optimizer: str = "bobyqa", seed: int = 0, cutoff_deg: float = DEFAULT_CUTOFF_DEG,
+        local_optimizer: str = "lbfgs", seed: int = 0, cutoff_deg: float = DEFAULT_CUTOFF_DEG,
         spectral: str = "joint", starts: int = 2, global_samples: int = 8192,
         global_evals: int | None = None, local_evals: int | None = None,
         progress: bool = False, linear: bool = True, fix=None, start=None, bounds=None,
@@ -180,21 +186,30 @@ def _fit_one(model, data: FitData, *, loss, global_optimizer, local_optimizer, s
               + POLISH_EVALS * (dim + 1))
     with _progress(progress, budget, f"fit {getattr(model, 'spec', model)}") as bar:
         def run(stage, algorithm, start, d, maxeval, ftol=1e-10):
-            best = [math.inf]
+            best = [math.inf, None]
 
             def f(z, grad):
                 value = objective(z, d)
                 if grad.size:
-                    grad[:] = _fd_gradient(objective, z, d, value)
+                    g = objective.gradient(z, d)
+                    grad[:] = _fd_gradient(objective, z, d, value) if g is None else g
                 if value < best[0]:
-                    best[0] = value
+                    best[:] = value, np.array(z)
                     trace.append({"stage": stage, "nfev": objective.nfev, "loss": value})
                 if bar is not None:
                     bar.advance(1 + grad.size)
                     bar.describe(f"{stage}: loss {best[0]:.4g}")
                 return value
             z, message = _nlopt(algorithm, f, start, lo, hi, maxeval, seed, ftol)
+            if algorithm == nlopt.LD_LBFGS and message in ("failure", "roundoff limited"):
+                # nlopt's LBFGS gave up (a line search that found no descent): BOBYQA
+                # goes on from the best point seen, with the same budget
+                z, message = _nlopt(nlopt.LN_BOBYQA, f, z if best[1] is None else best[1],
+                                    lo, hi, maxeval, seed, ftol)
+                message = f"lbfgs failed, then bobyqa: {message}"
             messages.append(f"{stage}: {message}")
+            if best[1] is not None and np.array_equal(z, best[1]):
+                return z, best[0]  # nlopt's answer is its best point: known already
             return z, objective(z, d)
 
         mid = sub
@@ -276,6 +291,8 @@ def _nlopt(algorithm, f, start, lo, hi, maxeval, seed, ftol):
         code = opt.last_optimize_result()
     except nlopt.RoundoffLimited:
         z, code = start, nlopt.ROUNDOFF_LIMITED
+    except (RuntimeError, getattr(nlopt, "runtime_error", RuntimeError)):  # nlopt.FAILURE
+        z, code = start, nlopt.FAILURE
     z = np.asarray(z) if np.all(np.isfinite(z)) else start
     return z, _RESULTS.get(code, f"nlopt result {code}")
 

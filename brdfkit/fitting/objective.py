@@ -21,17 +21,29 @@ it was found to vanish) give the normal equations of the weighted least
 squares in the linear entries, solved under their bounds (``scipy.optimize.
 nnls`` for [0, ∞), ``lsq_linear`` (BVLS) otherwise) — variable projection,
 Golub & Pereyra 1973. For the log losses every parameter is optimized.
+
+Cost. A sum is evaluated component by component, each component's values kept for its
+last parameter values on each data set, so a term the optimizer does not move (the
+Lambertian response) is evaluated once, and a component that vanishes where its linear
+entries are 0 (found on the probe) is never evaluated there. The loss is read from the
+normal equations, Σ W (B c − t)² = cᵀ G c − 2 cᵀ g + Σ W t², without forming f, unless
+that cancels below 10⁻⁶ of Σ W t². On the gold-metallic-paint stand-in
+(lambert+cook-torrance) this took an objective call on the full table from ~377 to ~113
+ms and on the 8192-sample subsample from ~15 to ~8.5 ms (same run, loaded 2-core Xeon).
+``gradient`` gives ∂L/∂z for the gradient-based local stages (its doc).
 """
 
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import lsq_linear, minimize, nnls
 
 from brdfkit.errors import BRDFKitError
+from brdfkit.models.base import Sum
 from brdfkit.params import Parameters
 from brdfkit.spectral.quantity import Spectrum
 
@@ -40,6 +52,14 @@ LOG_INF_SPAN = math.log(1e4)
 PROBE = 256
 PENALTY = 1e3
 """Loss factor 1 + PENALTY (max a − 1) of an infeasible point with no linear entry."""
+KEPT = 2
+KEPT_SETS = 4
+"""Values kept per component and data set, and data sets kept (``Objective._component``)."""
+GRAD_STEP = 1e-5
+"""Relative step of the central differences of f in :meth:`Objective.gradient`."""
+CANCEL = 1e-6
+"""Below this fraction of Σ W t² the loss is summed from the residuals, not taken from the
+normal equations (whose terms then cancel)."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +117,12 @@ class Objective:
         self.evals = 0
         self.constraint = constraint
         """An ``AlbedoQuadrature`` (brdfkit.fitting.constraints): a ≤ 1 is imposed."""
+        self.components = list(model.components) if isinstance(model, Sum) else [model]
+        self._cache: OrderedDict = OrderedDict()
+        self._rows: OrderedDict = OrderedDict()
+        self._part_cache: OrderedDict = OrderedDict()
+        self._vanish: frozenset = frozenset()
+        """The components that are 0 where the linear entries are 0 (module doc)."""
         rng = np.random.default_rng(seed)
         self.linear: list[LinearParam] = []
         self.zero_offset = False
@@ -106,43 +132,138 @@ class Objective:
         lin = (np.concatenate([lp.index for lp in self.linear])
                if self.linear and self.solve_linear else np.zeros(0, int))
         self.nl_index = np.setdiff1d(np.arange(len(self.x0)), lin)
-        self._weights = {}
+        self._weights = (None, None)
         self.violation = 0.0
+        self.active = False
+        """Whether the last solve met the albedo constraint (then :meth:`gradient` is None)."""
+        self._groups = None
 
     # evaluation --------------------------------------------------------------
     def eval(self, x, data) -> np.ndarray:
         """The model's values on ``data`` as its ``evaluate`` gives them (``FitData``: bin
         averages for a binned table), or at the directions of a set without one (the
-        linear-parameter probe)."""
-        self.evals += 1  # a compiled kernel picks one thread for a small set (brdfkit.parallel)
-        params = self.params.from_vector(x)
+        linear-parameter probe); read-only where it is one component's kept values."""
+        return _total([self._component(k, part, data)
+                       for k, part in enumerate(self._parts(x))])
 
-        def values(wi, wo):
-            return self.model.eval(wi, wo, self.bands, params=params)
-        return data.evaluate(values)
+    def _parts(self, x) -> list[dict]:
+        """The raw parameter values of each component for the full vector x (kept for the
+        last few vectors: a call reads each of them once per data set)."""
+        key = np.asarray(x, dtype=np.float64).tobytes()
+        parts = self._part_cache.get(key)
+        if parts is None:
+            raw = dict(self.params.from_vector(x).items())
+            parts = self.model.split(raw) if len(self.components) > 1 else [raw]
+            self._part_cache[key] = parts
+            while len(self._part_cache) > 4 * (len(self.linear) + 2):
+                self._part_cache.popitem(last=False)
+        return parts
+
+    def _component(self, k: int, part: dict, data) -> np.ndarray:
+        """Component k's values on ``data`` (read-only), kept for the last
+        :data:`KEPT` values of its parameters on each of the last data sets: a component
+        whose parameters the optimizer does not move (a Lambertian basis) is evaluated
+        once per data set (module doc)."""
+        key = _key(part)
+        slot = self._cache.get((k, id(data)))
+        if slot is None or slot[0] is not data:  # (id reuse after a set is gone)
+            slot = (data, OrderedDict())
+            self._cache[(k, id(data))] = slot
+            while len(self._cache) > KEPT_SETS * len(self.components):
+                self._cache.popitem(last=False)
+        self._cache.move_to_end((k, id(data)))
+        kept = slot[1]
+        if key is not None and key in kept:
+            kept.move_to_end(key)
+            return kept[key]
+        self.evals += 1  # a compiled kernel picks one thread for a small set (brdfkit.parallel)
+        c = self.components[k]
+        f = np.asarray(data.evaluate(lambda wi, wo: c.eval(wi, wo, self.bands, params=part)))
+        f.setflags(write=False)
+        if key is not None:
+            kept[key] = f
+            while len(kept) > KEPT:
+                kept.popitem(last=False)
+        return f
+
+    def _basis(self, zero, data, scale=None) -> tuple:
+        """(f0, B (J, nb, n)): the values with every linear entry 0 (0.0 where they vanish)
+        and each linear parameter's response B_j = f(zero, x_j = 1) − f0, from only the
+        components that x_j changes; each row times ``scale`` (nb, n) if given. A row whose
+        components' values are the kept ones of the last call is reused: the rows are one
+        buffer per data set, valid until the next call on that set."""
+        parts0 = self._parts(zero)
+        f0 = _total([self._component(k, p, data) for k, p in enumerate(parts0)
+                     if k not in self._vanish]) if len(self._vanish) < len(parts0) else 0.0
+        slot = (id(data), scale is None)
+        kept = self._rows.get(slot)
+        if kept is None or kept[0] is not data:  # one buffer per data set, rows kept in it
+            kept = (data, np.empty((len(self.linear), len(self.bands), data.n)),
+                    [None] * len(self.linear))  # (J, nb, n): BLAS rows
+            self._rows[slot] = kept
+            while len(self._rows) > 2 * KEPT_SETS:
+                self._rows.popitem(last=False)
+        self._rows.move_to_end(slot)
+        basis, row_keys = kept[1], kept[2]
+        for j, lp in enumerate(self.linear):
+            xj = zero.copy()
+            xj[lp.index] = 1.0
+            terms = [(k, pj, p0) for k, (pj, p0) in enumerate(zip(self._parts(xj), parts0,
+                                                                   strict=True))
+                     if not _same(pj, p0)]
+            keys = [(k, _key(pj), k in self._vanish or _key(p0)) for k, pj, p0 in terms]
+            if None not in sum(keys, ()) and row_keys[j] == keys:
+                continue  # the row in the buffer is this one (None: a value with no key)
+            row_keys[j] = None
+            d = None  # Σ over the changed components of f_k(x_j) − f_k(zero)
+            for k, pj, p0 in terms:
+                dk = self._component(k, pj, data)
+                if k not in self._vanish:
+                    dk = dk - self._component(k, p0, data)
+                d = dk if d is None else d + dk
+            if d is None:
+                basis[j] = 0.0
+            elif scale is None:
+                basis[j] = np.transpose(d)
+            else:
+                np.multiply(np.transpose(d), scale, out=basis[j])
+            row_keys[j] = keys
+        return f0, basis
 
     def full_vector(self, z, data) -> tuple[np.ndarray, np.ndarray]:
         """(x, f): the full vector for non-linear entries z, with the linear ones solved
         (under the albedo constraint, if any: module doc of ``constraints``)."""
+        x, f0, basis, coef, _ = self._solved(z, data)
+        if basis is None:
+            return x, f0
+        basis = self._basis(self._at(x, self.linear, 0.0), data)[1]  # unweighted
+        return x, f0 + np.einsum("jcs,jc->cs", basis, coef).T
+
+    def _solved(self, z, data):
+        """(x, f0, B, coef, (gram, rhs, Σ W t²)) with the linear entries solved; where
+        nothing is solved (x, f, None, None, None)."""
         x = self.x0.copy()
         x[self.nl_index] = z
         self.violation = 0.0
         if not (self.linear and self.solve_linear):
-            return self._feasible(x, data)
+            return (*self._feasible(x, data), None, None, None)
         zero = self._at(x, self.linear, 0.0)
-        f0 = 0.0 if self.zero_offset else self.eval(zero, data)
-        basis = np.empty((len(self.linear), len(self.bands), data.n))  # (J, nb, n): BLAS rows
-        for j, lp in enumerate(self.linear):
-            xj = zero.copy()
-            xj[lp.index] = 1.0
-            basis[j] = (self.eval(xj, data) - f0).T
-        target = np.ascontiguousarray((data.r - f0).T)
-        coef = self._solve(basis, target, self._weight(data))
+        sw, st, tt = self._weight(data)
+        f0, basis = self._basis(zero, data, sw)
+        if np.ndim(f0):  # √W (r − f0)
+            st = np.ascontiguousarray((data.r - f0).T) * sw
+            tt = float(np.einsum("cs,cs->", st, st))
+        gram, rhs = _normal(basis, st)
+        coef = self._solve(gram, rhs)
+        self.active = False
+        if self.constraint is not None:
+            albedo = self._albedo_basis(zero)
+            a = albedo[1] + np.einsum("jkc,jc->kc", albedo[0], coef)
+            if a.max() > self.constraint.limit:
+                coef = self._solve(gram, rhs, albedo)
+                self.active = True
         self._fill(x, coef)
-        if self.constraint is not None and self._albedo(x).max() > self.constraint.limit:
-            coef = self._solve(basis, target, self._weight(data), self._albedo_basis(zero))
-            self._fill(x, coef)
-        return x, f0 + np.einsum("jcs,jc->cs", basis, coef).T
+        return x, f0, basis, coef, (gram, rhs, tt)
 
     def _fill(self, x, coef) -> None:
         for lp, c in zip(self.linear, coef, strict=True):
@@ -158,13 +279,10 @@ class Objective:
         if self.constraint is None:
             return None
         q = self.constraint
-        a0 = 0.0 if self.zero_offset else q.albedo(self.eval(zero, q))
-        out = np.empty((len(self.linear), len(q.incidences), len(self.bands)))
-        for j, lp in enumerate(self.linear):
-            xj = zero.copy()
-            xj[lp.index] = 1.0
-            out[j] = q.albedo(self.eval(xj, q)) - a0
-        return out, np.broadcast_to(a0, out.shape[1:])
+        f0, basis = self._basis(zero, q)
+        a0 = q.albedo(f0) if np.ndim(f0) else np.zeros((len(q.incidences), len(self.bands)))
+        out = np.add.reduceat(basis * q.weight, q.starts, axis=2).transpose(0, 2, 1)
+        return out, a0
 
     def _feasible(self, x, data):
         """(x, f) with the linear entries scaled down until a ≤ 1 (the loss is not affine
@@ -186,31 +304,112 @@ class Objective:
 
     def __call__(self, z, data) -> float:
         self.nfev += 1
-        _, f = self.full_vector(z, data)
-        value = self.loss.value(f, data.r, data.cos_i, data.cos_o, data.w_hat, data.channels)
+        x, f, basis, coef, normal = self._solved(z, data)
+        value = None
+        if basis is not None:  # Σ W (B c − t)² = Σ cᵀ G c − 2 cᵀ g + Σ W t², unless that
+            gram, rhs, tt = normal  # cancels below CANCEL of Σ W t² (an almost exact fit)
+            value = float(np.einsum("jc,jkc,kc->", coef, gram, coef)
+                          - 2 * np.einsum("jc,jc->", coef, rhs) + tt)
+            if not value > CANCEL * tt:
+                x, f = self.full_vector(z, data)
+                value = None
+        if value is None:
+            value = self.loss.value(f, data.r, data.cos_i, data.cos_o, data.w_hat,
+                                    data.channels)
         value *= 1.0 + PENALTY * self.violation
         return value if math.isfinite(value) else 1e300
 
-    def _weight(self, data) -> np.ndarray:
-        """W (nb, n), W_cs = K_c ŵ_s m_sc², of the normal equations, cached per data set."""
-        key = id(data)
-        if key not in self._weights:
-            m = self.loss.multiplier(data.r, data.cos_i, data.cos_o)
-            w = data.w_hat[:, None] * m**2 * self.loss.channel_weights(data.channels)
-            self._weights = {key: np.ascontiguousarray(w.T)}
-        return self._weights[key]
+    def gradient(self, z, data) -> np.ndarray | None:
+        """∂L/∂z at z, or None where the albedo constraint binds or nothing is solved.
 
-    def _solve(self, basis, target, weight, albedo=None) -> np.ndarray:
-        """Per-band coefficients (J, nb) minimizing Σ W (Σ_j c_j B_j − t)² under the bounds;
-        ``basis`` (J, nb, n), ``target`` and ``weight`` (nb, n); ``albedo`` (A, a0) of
-        :meth:`_albedo_basis` adds Σ_j c_j A_j + a0 ≤ 1 per incidence and band."""
-        nj, nb, _ = basis.shape
-        gram = np.empty((nj, nj, nb))
-        rhs = np.empty((nj, nb))
-        for c in range(nb):
-            bw = basis[:, c] * weight[c]
-            gram[:, :, c] = bw @ basis[:, c].T
-            rhs[:, c] = bw @ target[c]
+        L(z) = min_c Φ(z, c) over a fixed box, so ∂L/∂z = ∂Φ/∂z at the solved c
+        (Danskin's theorem; variable projection, Golub & Pereyra 1973):
+        2 Σ W (f − r) ∂f/∂z, with ∂f/∂z by central differences of the components that an
+        entry changes (step :data:`GRAD_STEP` × max(1, |z|), one-sided at a bound). The
+        entries of a per-band parameter whose each entry drives only its own band (checked
+        once) are stepped together: one pair of evaluations for all bands."""
+        x, f0, basis, coef, _ = self._solved(z, data)
+        if basis is None or self.active:
+            return None
+        sw, st, _ = self._weight(data)
+        if np.ndim(f0):
+            st = np.ascontiguousarray((data.r - f0).T) * sw
+        e = np.einsum("jcs,jc->cs", basis, coef) - st  # √W (f − r), (nb, n)
+        e *= sw
+        parts = self._parts(x)
+        g = np.zeros(len(z))
+        for group in self._gradient_groups(x, data):
+            up, down = x.copy(), x.copy()
+            idx = self.nl_index[group]
+            h = GRAD_STEP * np.maximum(1.0, np.abs(x[idx]))
+            up[idx] = np.minimum(x[idx] + h, self.hi[idx])
+            down[idx] = np.maximum(x[idx] - h, self.lo[idx])
+            d = self._difference(up, down, parts, data)  # (n, nb)
+            if len(group) == 1:
+                g[group[0]] = 2 * np.einsum("cs,sc->", e, d) / (up[idx[0]] - down[idx[0]])
+            else:
+                g[group] = 2 * np.einsum("cs,sc->c", e, d) / (up[idx] - down[idx])
+        return g
+
+    def _difference(self, up, down, parts, data):
+        """f(up) − f(down) from the components whose values the two vectors change."""
+        d = 0.0
+        for k, (pu, pd, p) in enumerate(zip(self._parts(up), self._parts(down), parts,
+                                            strict=True)):
+            if not (_same(pu, p) and _same(pd, p)):
+                d = d + (self._component(k, pu, data) - self._component(k, pd, data))
+        return np.broadcast_to(d, (data.n, len(self.bands)))
+
+    def _gradient_groups(self, x, data) -> list[list[int]]:
+        """Positions in z stepped together by :meth:`gradient`: the entries of one per-band
+        parameter where each changes only its own band (tested once, at x on data), else
+        one entry each."""
+        if self._groups is None:
+            nb = len(self.bands)
+            slices = vector_slices(self.params)
+            where = {int(i): pos for pos, i in enumerate(self.nl_index)}
+            groups, parts = [], self._parts(x)
+            for p in self.params.varying():
+                pos = [where[int(i)] for i in slices[p.spec.name] if int(i) in where]
+                if len(pos) == nb > 1 and self._band_local(x, pos, parts, data):
+                    groups.append(pos)
+                else:
+                    groups += [[q] for q in pos]
+            self._groups = groups
+        return self._groups
+
+    def _band_local(self, x, pos, parts, data) -> bool:
+        """Whether stepping z[pos[b]] changes band b of f alone, for each band b."""
+        for b, q in enumerate(pos):
+            i = self.nl_index[q]
+            up = x.copy()
+            h = GRAD_STEP * max(1.0, abs(x[i]))
+            up[i] = x[i] + h if x[i] + h <= self.hi[i] else x[i] - h
+            try:
+                d = np.asarray(self._difference(up, x, parts, data))
+            except BRDFKitError:
+                return False
+            if np.any(np.delete(d, b, axis=-1) != 0):
+                return False
+        return True
+
+    def _weight(self, data) -> tuple[np.ndarray, np.ndarray, float]:
+        """(√W, √W r, Σ W r²), each (nb, n) but the last, W_cs = K_c ŵ_s m_sc² of the normal
+        equations, kept for the last data set."""
+        if self._weights[0] is not data:
+            m = self.loss.multiplier(data.r, data.cos_i, data.cos_o)
+            sw = np.ascontiguousarray(np.sqrt(data.w_hat[:, None] * m**2 * self.loss
+                                              .channel_weights(data.channels)).T)
+            st = sw * data.r.T
+            self._weights = (data, (sw, st, float(np.einsum("cs,cs->", st, st))))
+        return self._weights[1]
+
+    def _solve(self, gram, rhs, albedo=None) -> np.ndarray:
+        """Per-band coefficients (J, nb) minimizing Σ W (Σ_j c_j B_j − t)² under the bounds,
+        from the normal equations ``gram`` (J, J, nb) and ``rhs`` (J, nb) (:func:`_normal`);
+        ``albedo`` (A, a0) of :meth:`_albedo_basis` adds Σ_j c_j A_j + a0 ≤ 1 per incidence
+        and band."""
+        nj, nb = rhs.shape
         # entries: (j, c) for a per-band parameter, (j, all bands) for a shared one
         entries = [(j, c) for j, lp in enumerate(self.linear)
                    for c in (range(nb) if lp.per_band else [None])]
@@ -268,8 +467,11 @@ class Objective:
                 chosen.append(lp)
         self.linear = chosen
         if chosen:
-            zeros = [self._at(x, chosen, 0.0) for x in points]
-            self.zero_offset = all(np.all(self.eval(x, probe) == 0) for x in zeros)
+            zeros = [self._parts(self._at(x, chosen, 0.0)) for x in points]
+            self._vanish = frozenset(
+                k for k in range(len(self.components))
+                if all(np.all(self._component(k, parts[k], probe) == 0) for parts in zeros))
+            self.zero_offset = len(self._vanish) == len(self.components)
 
     @staticmethod
     def _at(x, lps, value):
@@ -316,6 +518,44 @@ class Objective:
             if np.abs(f - predicted).max() > 1e-9 * max(np.abs(f).max(), 1e-300):
                 return False
         return True
+
+
+def _total(values: list) -> np.ndarray:
+    """The sum of component values (the one array itself where there is one)."""
+    if len(values) == 1:
+        return values[0]
+    f = values[0] + values[1]
+    for v in values[2:]:
+        f += v
+    return f
+
+
+def _key(part: dict):
+    """A hashable key of a component's raw values, or None."""
+    try:
+        key = tuple(part.items())
+        hash(key)
+    except TypeError:
+        return None
+    return key
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Whether two components' raw values are the same (then so are their values)."""
+    ka, kb = _key(a), _key(b)
+    return ka is not None and ka == kb
+
+
+def _normal(basis, target) -> tuple[np.ndarray, np.ndarray]:
+    """(G (J, J, nb), g (J, nb)): G_c = B_c B_cᵀ, g_c = B_c t_c per band c, for the rows
+    B (J, nb, n) and t (nb, n) already weighted by √W."""
+    nj, nb, _ = basis.shape
+    gram = np.empty((nj, nj, nb))
+    rhs = np.empty((nj, nb))
+    for c in range(nb):
+        gram[:, :, c] = basis[:, c] @ basis[:, c].T
+        rhs[:, c] = basis[:, c] @ target[c]
+    return gram, rhs
 
 
 def _refused(check, *args) -> bool:

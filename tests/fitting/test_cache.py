@@ -11,7 +11,7 @@ from brdfkit.fitting import fit
 from brdfkit.fitting.cache import FitCache, fit_key, slug, table_hash
 from brdfkit.models import make_model
 
-DEFAULTS = {"global_optimizer": "crs2", "local_optimizer": "bobyqa", "cutoff_deg": 80.0,
+DEFAULTS = {"global_optimizer": "crs2", "local_optimizer": "lbfgs", "cutoff_deg": 80.0,
             "spectral": "joint", "starts": 2, "global_samples": 8192, "global_evals": None,
             "local_evals": None, "linear": True}
 
@@ -66,3 +66,10 @@ def test_store_round_trip(tmp_path):
 def test_slug():
     assert slug("lambert+cook-torrance") == "lambert+cook-torrance"
     assert slug("a b/c\\d") == "a_b_c_d"
+
+
+def test_key_changes_with_the_fit_version(monkeypatch):
+    """A fit whose results changed (FIT_VERSION) is not served from an older cache."""
+    before = fit_key("abc", "lambert", "ngan", 0)
+    monkeypatch.setattr(cache_module, "FIT_VERSION", cache_module.FIT_VERSION + 1)
+    assert fit_key("abc", "lambert", "ngan", 0) != before
