@@ -1,4 +1,5 @@
-"""Write a file so that it is either complete or not there: temp file, then os.replace.
+"""Write a file so that it is either complete or not there: temp file, then os.replace;
+and where brdfkit keeps the tables it computes once (:func:`tables_dir`).
 
 The temporary file lives in the target's directory (same file system, so the
 rename is atomic); on any failure it is removed and an existing target is left
@@ -36,3 +37,15 @@ def _default_mode(path: Path) -> int:
     umask = os.umask(0)
     os.umask(umask)
     return 0o666 & ~umask
+
+
+def tables_dir(cache=None) -> Path:
+    """``cache`` or $BRDFKIT_CACHE_DIR or platformdirs' user cache of brdfkit, + tables/:
+    where tables computed at first use are kept (Kulla-Conty albedos, He's series)."""
+    if cache is None:
+        cache = os.environ.get("BRDFKIT_CACHE_DIR")
+    if cache is None:
+        import platformdirs
+
+        cache = platformdirs.user_cache_dir("brdfkit")
+    return Path(cache) / "tables"

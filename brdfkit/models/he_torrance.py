@@ -1,18 +1,23 @@
 """He, Torrance, Sillion & Greenberg's physical reflection model (the class docstring has
-the formulas); its directional-diffuse series is summed by :func:`log_series`."""
+the formulas); its directional-diffuse series is summed by :func:`log_series` and, by
+default, read from a table of it (:func:`log_series_table`)."""
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 from scipy.special import erfc, gammaln
 
 from brdfkit.errors import BRDFKitError
+from brdfkit.files import atomic_write, tables_dir
 from brdfkit.geometry.vectors import reflect
 from brdfkit.models import kernels, pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.kernels import BLOCK, CHUNK, U, not_unit
 from brdfkit.models.lobes import (
     half_vector_jacobian,
     lobe_fraction,
@@ -52,8 +57,25 @@ largest geometric factor (cos θ down to 1e-12 gives at most e^115)."""
 SAMPLING_WAVELENGTH_UM = 0.7
 """λ of the diffraction width λ/(2πτ) added to the sampler's Beckmann slope."""
 
+SLOPE_A_MAX = 6.5
+"""Where a = τ cot θ/(2σ0) exceeds this, S(θ) = 1 and K = 0 to double precision
+(:func:`slope_terms`)."""
+SMALL_F = 1e-8
+"""Below this f = (K_i + K_o)/√(8π), σ = σ0/√(1 + f²) to double precision (x = f e^{-x²/2}
+differs from f by f³/2): the kernel skips Halley's steps (:func:`roughness_from`)."""
+
 NEWTON_STEPS = 3
 """Newton steps for the saddle point (2 already give the quadrature's accuracy)."""
+
+TABLE_X = (-12.0, 12.5, 0.05)
+"""(first, last, step) of x = ln g on the grid of :func:`log_series_table`."""
+TABLE_Y = ((0.0, 10.0, 0.025), (10.0, 48.0, 0.05))
+"""Its two uniform pieces of y = √(b/(1 + g)): (first, last, step) each (finer below 10,
+where ln S is most curved in y: near y = 0 for g ~ 1-10, and where the first terms of the
+series take over from each other at small g)."""
+TABLE_FLOOR = LOG_ZERO - 100.0
+"""Grid values below this (-inf included) are stored as it, so that the interpolant stays
+finite next to a region where the series underflows."""
 
 _BLOCKS = (12, 24, 48, 96, 192)
 _CAP = 400
@@ -71,33 +93,46 @@ _SQRT_PI = math.sqrt(math.pi)
 # Each is written once, with arithmetic, np.sqrt/np.log/np.exp/np.log1p/np.minimum/np.maximum
 # and scipy's erfc only, so that it runs on numpy arrays in the readable form and, compiled
 # by numba (erfc read as math.erfc), on scalars in the fused kernel (:func:`_kernels`).
-def shadowing(c, sigma0, tau):
-    """S(θ) of He et al. Eqs. 24-25 with the errata's e^{-a²}: (1 - erfc(a)/2) / (Λ + 1),
-    Λ = (e^{-a²}/(√π a) - erfc(a))/2, a = τ cot θ/(2σ0), for cos θ = ``c`` in (0, 1]
-    (sin θ kept above 1e-100, which only normal incidence reaches: S = 1 there)."""
-    a = tau * c / (2 * sigma0 * np.maximum(np.sqrt(np.maximum(1.0 - c * c, 0.0)), 1e-100))
+def slope_terms(c, sigma0, tau):
+    """(K, S(θ)) of one direction, cos θ = ``c`` in (0, 1], sharing a = τ cot θ/(2σ0) and
+    erfc(a): K = tan θ erfc(a) of the effective roughness (He et al. Eqs. 82-83) and the
+    shadowing S = (1 - erfc(a)/2) / (Λ + 1) of Eqs. 24-25 with the errata's e^{-a²}, Λ =
+    (e^{-a²}/(√π a) - erfc(a))/2 (sin θ kept above 1e-100, which only normal incidence
+    reaches: S = 1, K = 0 there). Beyond a = :data:`SLOPE_A_MAX` they are 1 and 0 in double
+    precision (erfc(a) < 4e-20), as the kernel takes them without evaluating."""
+    t = np.maximum(np.sqrt(np.maximum(1.0 - c * c, 0.0)), 1e-100) / c
+    a = tau / (2 * sigma0 * t)
     e = erfc(a)
     lam = 0.5 * (np.exp(-a * a) / (_SQRT_PI * a) - e)
-    return (1.0 - 0.5 * e) / (1.0 + lam)
+    return t * e, (1.0 - 0.5 * e) / (1.0 + lam)
+
+
+def shadowing(c, sigma0, tau):
+    """S(θ) of He et al. Eqs. 24-25 (:func:`slope_terms`)."""
+    return slope_terms(c, sigma0, tau)[1]
+
+
+def roughness_from(kk, sigma0):
+    """σ = σ0/√(1 + x²) (He et al. Eq. 80) for ``kk`` = K_i + K_o (:func:`slope_terms`): x =
+    z0/σ0 the root of x e^{x²/2} = f = kk/√(8π) (Eq. 81, √(π/2) z0 = (σ0/4)(K_i + K_o)
+    e^{-z0²/(2σ0²)}), by Halley's method on y = ln x for h(y) = y + e^{2y}/2 - ln f = 0,
+    convex and increasing, from y0 = min(ln f, ln √(2 ln(1 + f))) (the small-f and large-f
+    roots): 3 steps reach machine precision (tested against root bracketing)."""
+    f = kk / _SQRT_8PI
+    lf = np.log(np.maximum(f, 1e-300))
+    y = np.minimum(lf, 0.5 * np.log(2.0 * np.log1p(f) + 1e-300))
+    for _ in range(3):
+        e2 = np.exp(2.0 * y)
+        h = y + 0.5 * e2 - lf
+        d1 = 1.0 + e2
+        y = y - h * d1 / (d1 * d1 - h * e2)
+    return sigma0 / np.sqrt(1.0 + np.exp(2.0 * y))
 
 
 def effective_roughness(ci, co, sigma0, tau):
-    """σ = σ0/√(1 + x²) (He et al. Eq. 80), x = z0/σ0 the root of x e^{x²/2} = f =
-    (K_i + K_o)/√(8π) (Eq. 81, √(π/2) z0 = (σ0/4)(K_i + K_o) e^{-z0²/(2σ0²)}), K = tan θ
-    erfc(τ/(2σ0 tan θ)) (Eqs. 82-83; 0 at normal incidence, where sin θ is kept at
-    1e-100): Newton on y = ln x for y + e^{2y}/2 = ln f, convex and increasing, from
-    y0 = min(ln f, ln √(2 ln(1 + f))) (the small-f and large-f roots); 5 steps reach
-    machine precision (tested against root bracketing)."""
-    f = 0.0
-    for c in (ci, co):
-        t = np.maximum(np.sqrt(np.maximum(1.0 - c * c, 0.0)), 1e-100) / c
-        f = f + t * erfc(tau / (2 * sigma0 * t)) / _SQRT_8PI
-    lf = np.log(np.maximum(f, 1e-300))
-    y = np.minimum(lf, 0.5 * np.log(2.0 * np.log1p(f) + 1e-300))
-    for _ in range(5):
-        e2 = np.exp(2.0 * y)
-        y = y - (y + 0.5 * e2 - lf) / (1.0 + e2)
-    return sigma0 / np.sqrt(1.0 + np.exp(2.0 * y))
+    """σ of He et al. Eqs. 80-83 for the cosines ci, co (:func:`roughness_from`)."""
+    return roughness_from(slope_terms(ci, sigma0, tau)[0] + slope_terms(co, sigma0, tau)[0],
+                          sigma0)
 
 
 def _log_integrand(m, lg, g, ig, b):
@@ -274,6 +309,101 @@ def _hermite_tables():
     return bounds, counts, xs, ws
 
 
+# the tabulated series ---------------------------------------------------------------------
+def log_series_table(g, b, compiled: bool | None = None) -> np.ndarray:
+    """:func:`log_series` read from a table (the default ``series``): ln S at x = ln g, y =
+    √(b/(1 + g)) by tensor cubic Lagrange interpolation (4 x 4 nodes) on the grid of
+    :data:`TABLE_X` and :data:`TABLE_Y`, whose nodes are :func:`log_series` itself
+    (:func:`series_table`). Within 1e-6 of ln S (a relative 1e-6 of S) where ln S >= -200
+    on the whole grid (g from e^-12 to e^12.5; tested against the exact series); where
+    y > 48, S < e^{-200} (:func:`series_table` gives the bound, S falls with b) and it is 0
+    here; where x is off the grid, the exact series. ``compiled`` as for
+    :func:`log_series` (the same arithmetic, in one numba loop)."""
+    g, b = np.broadcast_arrays(np.asarray(g, np.float64), np.asarray(b, np.float64))
+    shape = g.shape
+    g, b = np.ascontiguousarray(g.ravel()), np.ascontiguousarray(b.ravel())
+    table, meta = series_table()
+    if kernels.enabled() if compiled is None else compiled:
+        out = np.empty(g.shape)
+        _kernels()[2](g, b, out, table, meta, TOL, *_hermite_tables(), _ratios())
+        return out.reshape(shape)
+    x = np.log(g)
+    out = _interpolate(table, meta, x, np.sqrt(b / (1.0 + g)))
+    off = np.flatnonzero((x < meta[0]) | (x > meta[1]))
+    if off.size:
+        out[off] = log_series(g[off], b[off], compiled=False)
+    return out.reshape(shape)
+
+
+def lagrange_weights(t):
+    """The cubic Lagrange weights of the nodes -1, 0, 1, 2 at t (arrays or scalars)."""
+    tm, tp, t2 = t - 1.0, t + 1.0, t - 2.0
+    return (-t * tm * t2 * (1 / 6), tp * tm * t2 * 0.5, -tp * t * t2 * 0.5, tp * t * tm * (1 / 6))
+
+
+def _interpolate(table, meta, x, y):
+    """The table's cubic interpolant at (x, y) arrays (numpy form of :func:`_table_one`);
+    -inf where y > meta[4]."""
+    u = (x - meta[0]) * meta[2]
+    i = np.clip(np.floor(u), 0.0, meta[3] - 1.0)
+    fine = y < meta[5]
+    v = np.where(fine, y * meta[6], (y - meta[5]) * meta[7])
+    j = np.clip(np.floor(v), 0.0, np.where(fine, meta[8] - 1.0, meta[9] - 1.0))
+    row = np.where(fine, j, j + meta[8] + 3.0)
+    first = (i * meta[10] + row).astype(np.intp)
+    wx, wy = lagrange_weights(u - i), lagrange_weights(v - j)
+    width = int(meta[10])
+    out = 0.0
+    for a in range(4):
+        part = 0.0
+        for c in range(4):
+            part = part + wy[c] * table[first + (a * width + c)]
+        out = out + wx[a] * part
+    return np.where(y > meta[4], -np.inf, out)
+
+
+@functools.cache
+def series_table():
+    """(table, meta): ln S (:func:`log_series`, at least :data:`TABLE_FLOOR`) on the grid,
+    flat row-major (x major), each piece of y with one node before its first and two after
+    its last (a cell's 4 x 4 nodes start at its index, :func:`_table_one`); meta = (x
+    first, x last, 1/x step, x cells, y last, y split, 1/fine step, 1/coarse step, fine
+    cells, coarse cells, row length, the largest ln S on the last y row: the bound beyond
+    it). Built once (about 3e5 exact sums, seconds) and kept in brdfkit's table cache
+    (:func:`brdfkit.files.tables_dir`), named by the digest of this file (older tables
+    there are removed)."""
+    (x0, x1, hx), ((_, y_split, hf), (_, y1, hc)) = TABLE_X, TABLE_Y
+    nx, nf, nc = (round((x1 - x0) / hx), round(y_split / hf), round((y1 - y_split) / hc))
+    xs = x0 + hx * np.arange(-1, nx + 2)
+    ys = np.concatenate([hf * np.arange(-1, nf + 2), y_split + hc * np.arange(-1, nc + 2)])
+    meta = np.array([x0, x1, 1 / hx, nx, y1, y_split, 1 / hf, 1 / hc, nf, nc, len(ys), 0.0])
+    path = tables_dir() / f"he_series_{_source_digest()}.npy"
+    try:
+        table = np.load(path)
+    except (OSError, ValueError):
+        table = None
+    if table is None or table.shape != (len(xs) * len(ys),):
+        g = np.exp(xs)[:, None]
+        table = np.maximum(log_series(g, ys[None, :] ** 2 * (1 + g)), TABLE_FLOOR).ravel()
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_write(path) as f:
+                np.save(f, table)
+            for stale in path.parent.glob("he_series_*.npy"):  # tables of earlier versions
+                if stale != path:
+                    stale.unlink(missing_ok=True)
+        except OSError:
+            pass  # a read-only install builds it in each process
+    last = table.reshape(len(xs), len(ys))[1:-1, len(ys) - 2]  # y = y1 on the grid's x
+    meta[11] = last.max()
+    return table, meta
+
+
+def _source_digest() -> str:
+    """12 hex digits of this file's bytes."""
+    return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
+
+
 # the lobe ---------------------------------------------------------------------------------
 def wavelengths_um(bands: Bands) -> np.ndarray:
     """λ in µm per band: :data:`RGB_WAVELENGTHS_UM` on RGB bands, the grid on spectral ones."""
@@ -282,20 +412,22 @@ def wavelengths_um(bands: Bands) -> np.ndarray:
     return bands.wavelengths_nm / 1000.0
 
 
-def lobe(wi, wo, lam, n, k, sigma0, tau, westin: bool = False,
+SERIES_CODES = {"table": 0, "exact": 1, "westin": 2}
+"""The ``series`` choices, as the compiled kernel reads them."""
+
+
+def lobe(wi, wo, lam, n, k, sigma0, tau, series: str = "exact",
          compiled: bool | None = None) -> np.ndarray:
     """F S(θi) S(θo) G D / (π cos θi cos θo), shape (N, nb), for (N, 3) directions above the
     horizon and (nb,) wavelengths ``lam`` (µm), n, k (the class docstring has the formulas);
-    D's series by :func:`log_series` or, ``westin``, :func:`log_westin_series`. ``compiled``
-    (default :func:`brdfkit.models.kernels.enabled`): one fused numba loop over the pairs."""
+    D's series by :func:`log_series_table` (``series="table"``), :func:`log_series`
+    (``"exact"``) or :func:`log_westin_series` (``"westin"``). ``compiled`` (default
+    :func:`brdfkit.models.kernels.enabled`): the model's fused numba loop over the pairs."""
     lam, n, k = (np.ascontiguousarray(np.broadcast_to(np.asarray(x, np.float64), np.shape(lam)))
                  for x in (lam, n, k))
     if kernels.enabled() if compiled is None else compiled:
-        out = np.empty((wi.shape[0], lam.shape[0]))
-        _kernels()[2](np.ascontiguousarray(wi, np.float64), np.ascontiguousarray(wo, np.float64),
-                      lam, n, k, float(sigma0), float(tau), bool(westin), TOL,
-                      *_hermite_tables(), _ratios(), out)
-        return out
+        return compiled_lobe(np.asarray(wi, np.float64), np.asarray(wo, np.float64), lam, n,
+                             k, 1.0, 0.0, sigma0, tau, series)
     ci, co = wi[:, 2], wo[:, 2]
     s = wi + wo
     s_xy2 = s[:, 0] ** 2 + s[:, 1] ** 2
@@ -305,15 +437,31 @@ def lobe(wi, wo, lam, n, k, sigma0, tau, westin: bool = False,
     kz = (2 * np.pi / lam) ** 2  # (2π/λ)²
     g = (sigma * s[:, 2])[:, None] ** 2 * kz
     b = (tau * tau / 4) * s_xy2[:, None] * kz
-    if westin:
-        ls = log_westin_series(g, b, compiled=False)
-    else:
-        ls = log_series(g, b, compiled=False)
+    ls = {"table": log_series_table, "exact": log_series,
+          "westin": log_westin_series}[series](g, b, compiled=False)
     log_norm = np.log(np.pi**2 * tau * tau / 4) - 2 * np.log(lam)
     log_geo = 2 * np.log(s2) - 2 * np.log(s[:, 2]) - np.log(np.pi * ci * co)
     shadow = shadowing(ci, sigma0, tau) * shadowing(co, sigma0, tau)
     fres = conductor_reflectance(cos_d[:, None], n, k)
     return (fres * shadow[:, None]) * np.exp(ls + log_norm + log_geo[:, None])
+
+
+def compiled_lobe(wi, wo, lam, n, k, ks, kd, sigma0, tau, series: str) -> np.ndarray:
+    """kd/π + ks × :func:`lobe` by the fused kernel (:func:`_pair_kernel`), shape
+    ``wi.shape[:-1] + (nb,)`` in the directions' precision (float32 or float64; the kernel
+    computes in float64: ln S spans hundreds, beyond float32's 1e-6), 0 at or below the
+    horizon; ``lam``, n, k, ks, kd broadcast to the bands. Where ks is 0 on every band (a
+    fit's diffuse basis) the lobe is not evaluated."""
+    nb = np.shape(lam)[0]
+    lam = np.asarray(lam, np.float64)
+    kz = (2 * np.pi / lam) ** 2
+    table, meta = series_table()
+    return kernels.run_pairs(
+        _kernels()[3], wi, wo, nb, np.log(kz), kz,
+        np.log(np.pi**2 * tau * tau / 4) - 2 * np.log(lam),
+        *(kernels.band_factor(x, nb, np.float64) for x in (n, k, ks, np.asarray(kd) / np.pi)),
+        float(sigma0), float(tau), SERIES_CODES[series] if np.any(np.asarray(ks) != 0) else -1,
+        table, meta, TOL, *_hermite_tables(), _ratios())
 
 
 # compiled ---------------------------------------------------------------------------------
@@ -402,47 +550,161 @@ def _westin_kernel(g, b, out, tol, ratios):
             out[i, c] = _westin_one(g[i, c], b[i, c], g_min, tol, ratios)
 
 
-def _lobe_kernel(wi, wo, lam, n, k, sigma0, tau, westin, tol, bounds, counts, xs, ws, ratios,
-                 out):
-    """:func:`lobe` fused: one pass over the pairs, the bands of each in turn."""
-    log_norm = np.log(np.pi * np.pi * tau * tau / 4)
-    for i in prange(wi.shape[0]):
-        ci, co = wi[i, 2], wo[i, 2]
-        sx, sy, sz = wi[i, 0] + wo[i, 0], wi[i, 1] + wo[i, 1], ci + co
-        s_xy2 = sx * sx + sy * sy
-        s2 = s_xy2 + sz * sz
-        cos_d = min(np.sqrt(s2) / 2, 1.0)
-        sigma = effective_roughness(ci, co, sigma0, tau)
-        shadow = shadowing(ci, sigma0, tau) * shadowing(co, sigma0, tau)
-        log_geo = 2 * np.log(s2) - 2 * np.log(sz) - np.log(np.pi * ci * co)
-        g_min = np.inf
-        for c in range(lam.shape[0]):
-            g_min = min(g_min, (sigma * sz) ** 2 * (2 * np.pi / lam[c]) ** 2)
-        for c in range(lam.shape[0]):
-            kz = (2 * np.pi / lam[c]) ** 2
-            g, b = (sigma * sz) ** 2 * kz, (tau * tau / 4) * s_xy2 * kz
-            if westin:
-                ls = _westin_one(g, b, g_min, tol, ratios)
-            else:
-                ls = _series_one(g, b, tol, bounds, counts, xs, ws, ratios)
-            f = conductor_reflectance(cos_d, n[c], k[c], np.float64) * shadow
-            out[i, c] = f * np.exp(ls + log_norm - 2 * np.log(lam[c]) + log_geo)
+def _table_kernel(g, b, out, table, meta, tol, bounds, counts, xs, ws, ratios):
+    for i in prange(g.shape[0]):
+        x = np.log(g[i])
+        if x < meta[0] or x > meta[1]:
+            out[i] = _series_one(g[i], b[i], tol, bounds, counts, xs, ws, ratios)
+        else:
+            out[i] = _table_one(table, meta, x, np.sqrt(b[i] / (1.0 + g[i])))
+
+
+def _table_one(table, meta, x, y):
+    """:func:`_interpolate` of one (x, y); -inf, without reading the table, where y is
+    beyond it (far from the lobe: most pairs of a narrow one)."""
+    if y > meta[4]:
+        return -np.inf
+    u = (x - meta[0]) * meta[2]
+    fi = min(max(np.floor(u), 0.0), meta[3] - 1.0)
+    fine = y < meta[5]
+    v = y * meta[6] if fine else (y - meta[5]) * meta[7]
+    fj = min(max(np.floor(v), 0.0), meta[8] - 1.0 if fine else meta[9] - 1.0)
+    first = U(fi * meta[10] + (fj if fine else fj + meta[8] + 3.0))
+    width = U(meta[10])
+    x0, x1, x2, x3 = lagrange_weights(u - fi)
+    y0, y1, y2, y3 = lagrange_weights(v - fj)
+    r0, r1, r2, r3 = first, first + width, first + U(2) * width, first + U(3) * width
+    acc = x0 * (y0 * table[r0] + y1 * table[r0 + U(1)] + y2 * table[r0 + U(2)]
+                + y3 * table[r0 + U(3)])
+    acc += x1 * (y0 * table[r1] + y1 * table[r1 + U(1)] + y2 * table[r1 + U(2)]
+                 + y3 * table[r1 + U(3)])
+    acc += x2 * (y0 * table[r2] + y1 * table[r2 + U(1)] + y2 * table[r2 + U(2)]
+                 + y3 * table[r2 + U(3)])
+    acc += x3 * (y0 * table[r3] + y1 * table[r3 + U(1)] + y2 * table[r3 + U(2)]
+                 + y3 * table[r3 + U(3)])
+    return acc
+
+
+def _slope_one(c, sigma0, tau, a_scale):
+    """:func:`slope_terms` of one direction, (0, 1) without erfc beyond SLOPE_A_MAX."""
+    sin = np.sqrt(max(1.0 - c * c, 0.0))
+    if a_scale * c > SLOPE_A_MAX * sin:
+        return 0.0, 1.0
+    return slope_terms(c, sigma0, tau)
+
+
+def _roughness_one(kk, sigma0):
+    """:func:`roughness_from` of one K_i + K_o: none of Halley's steps below SMALL_F, the
+    large-f start only where it can be the lesser (f > 1), and no step after one that moved
+    y by under 1e-12 (the next would move it by ~1e-36)."""
+    f = kk / _SQRT_8PI
+    if f < SMALL_F:
+        return sigma0 / np.sqrt(1.0 + f * f)
+    lf = np.log(f)
+    y = min(lf, 0.5 * np.log(2.0 * np.log1p(f) + 1e-300)) if f > 1.0 else lf
+    e2 = np.exp(2.0 * y)
+    for _ in range(3):
+        h = y + 0.5 * e2 - lf
+        d1 = 1.0 + e2
+        step = h * d1 / (d1 * d1 - h * e2)
+        y -= step
+        e2 = np.exp(2.0 * y)
+        if abs(step) < 1e-12:
+            break
+    return sigma0 / np.sqrt(1.0 + e2)
+
+
+def _pair_kernel(wi, wo, lk, kz, log_norm, n, k, ks, kd, sigma0, tau, mode, table, meta,
+                 stol, bounds, counts, xs, ws, ratios, out, tol, real):
+    """kd + ks × :func:`lobe` in the calling convention of
+    :func:`brdfkit.models.kernels.run_pairs`: per chunk of pairs, one loop over the pairs
+    (σ, S(θi) S(θo), G: erfc and exp, scalar), then per band a branch-free loop reading the
+    table (``mode`` 0; the exact sums of ``mode`` 1 and 2 per element), the few x off the
+    grid by the exact series, and one loop for F and the output."""
+    pairs, nb = U(wi.shape[0] // 3), U(kz.shape[0])
+    tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
+    not_units = np.zeros(tasks, np.float64)
+    quarter = tau * tau / 4
+    a_scale = tau / (2 * sigma0)
+    kz_min = kz.min() if nb else 1.0
+    for task in prange(tasks):
+        bad = 0.0
+        lsz, gq, bq = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
+        pre, cd, ls = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
+        ok = np.empty(CHUNK, np.bool_)
+        start = task * U(BLOCK)
+        for lo in range(start, min(pairs, start + U(BLOCK)), U(CHUNK)):
+            m = min(pairs, lo + U(CHUNK)) - lo
+            for q in range(m):  # per pair
+                i = U(3) * (lo + q)
+                bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+                ci, co = np.float64(wi[i + U(2)]), np.float64(wo[i + U(2)])
+                ok[q] = (ci > 0.0) & (co > 0.0)
+                lsz[q], gq[q], bq[q], pre[q], cd[q] = 0.0, 1.0, 0.0, 0.0, 1.0
+                if ok[q] and mode >= 0:
+                    sx = np.float64(wi[i]) + np.float64(wo[i])
+                    sy = np.float64(wi[i + U(1)]) + np.float64(wo[i + U(1)])
+                    sz = ci + co
+                    s_xy2 = sx * sx + sy * sy
+                    s2 = s_xy2 + sz * sz
+                    cd[q] = min(np.sqrt(s2) / 2, 1.0)
+                    ki, si = _slope_one(ci, sigma0, tau, a_scale)
+                    ko, so = _slope_one(co, sigma0, tau, a_scale)
+                    kk = ki + ko
+                    ss = sz * _roughness_one(kk, sigma0)
+                    lsz[q], gq[q], bq[q] = 2.0 * np.log(ss), ss * ss, quarter * s_xy2
+                    pre[q] = np.log(si * so * s2 * s2 / (np.pi * ci * co * sz * sz))
+            for c in range(nb):
+                kc, lkc = kz[c], lk[c]
+                if mode == 0:
+                    for q in range(m):
+                        ls[q] = _table_one(table, meta, lsz[q] + lkc,
+                                           np.sqrt(bq[q] * kc / (1.0 + gq[q] * kc)))
+                    for q in range(m):  # g off the grid: the exact series
+                        x = lsz[q] + lkc
+                        if ok[q] and (x < meta[0] or x > meta[1]):
+                            ls[q] = _series_one(gq[q] * kc, bq[q] * kc, stol, bounds, counts,
+                                                xs, ws, ratios)
+                elif mode < 0:  # ks = 0: no lobe
+                    for q in range(m):
+                        ls[q] = -np.inf
+                elif mode == 1:
+                    for q in range(m):
+                        ls[q] = (_series_one(gq[q] * kc, bq[q] * kc, stol, bounds, counts, xs,
+                                             ws, ratios) if ok[q] else -np.inf)
+                else:
+                    for q in range(m):
+                        ls[q] = (_westin_one(gq[q] * kc, bq[q] * kc, gq[q] * kz_min, stol,
+                                             ratios) if ok[q] else -np.inf)
+                a, e, s, d, ln_c = n[c], k[c], ks[c], kd[c], log_norm[c]
+                for q in range(m):
+                    f = d
+                    if ls[q] > -np.inf:  # (no F or exp where the lobe is 0)
+                        f += s * (conductor_reflectance(cd[q], a, e, np.float64)
+                                  * np.exp(ls[q] + pre[q] + ln_c))
+                    out[(lo + q) * nb + c] = real(f) if ok[q] else real(0)
+        not_units[task] = bad
+    return int(not_units.sum())
 
 
 @functools.cache
 def _kernels():
-    """(series, westin, lobe): :func:`log_series`, :func:`log_westin_series` and
-    :func:`lobe` compiled by numba (imported here, on the first call that needs one): the
-    loops above in a namespace holding the compiled formulas, each cached on disk."""
+    """(series, westin, table, pairs): :func:`log_series`, :func:`log_westin_series`,
+    :func:`log_series_table` and :func:`compiled_lobe` compiled by numba (imported here, on
+    the first call that needs one): the loops above in a namespace holding the compiled
+    formulas, each cached on disk."""
     from numba.extending import overload
 
     from brdfkit.parallel import compile_kernels
 
     overload(erfc)(lambda x: lambda x: math.erfc(x))
-    return compile_kernels(globals(), [_series_kernel, _westin_kernel, _lobe_kernel],
-                           inline=[shadowing, effective_roughness, _log_integrand, _saddle,
-                                   conductor_reflectance, _series_one, _westin_one],
-                           called=[_direct_loop, _hermite_one])
+    inline = [slope_terms, roughness_from, _slope_one, _roughness_one, shadowing,
+              effective_roughness, _log_integrand, _saddle, conductor_reflectance,
+              lagrange_weights, _table_one, not_unit]
+    called = [_direct_loop, _hermite_one, _series_one, _westin_one]
+    return (compile_kernels(globals(), [_series_kernel, _westin_kernel, _table_kernel],
+                            inline=inline, called=called)
+            + compile_kernels(globals(), [_pair_kernel], inline=inline, called=called, rows=3))
 
 
 def _ngan_he(a, b, p, bbm_literal):
@@ -502,10 +764,13 @@ class HeTorrance(BRDFModel):
       in ln form to machine precision (bbm takes 4 plain Newton steps, which leave σ within
       2e-8 of the root up to θ = 74.5° on the published fits, 2e-7 at 89°).
 
-    The series (``series`` parameter): ``exact`` sums it to a relative remainder below
-    1e-10 where its largest term lies below m = 30, and otherwise evaluates it as an
-    integral by Gauss-Hermite quadrature over √m about its saddle point, within 1e-9 of the
-    full sum (:func:`log_series`, tested against a long plain-Python sum); ``westin`` is
+    The series (``series`` parameter): ``table`` (the default) interpolates ln S in a table
+    of the exact series, within 1e-6 of it (a relative 1e-6 of the lobe) wherever ln S >=
+    -200, and is 0 where S < e^-200 (:func:`log_series_table`); ``exact`` sums it to a
+    relative remainder below 1e-10 where its largest term lies below m = 30, and otherwise
+    evaluates it as an integral by Gauss-Hermite quadrature over √m about its saddle point,
+    within 1e-9 of the full sum (:func:`log_series`, tested against a long plain-Python
+    sum); ``westin`` is
     Westin's evaluation that bbm's NganHe keeps (:func:`log_westin_series`): 64 terms
     where the least g over the bands is at most 19, the rough limit e^{-b/g}/g beyond 18,
     blended linearly between. The rough limit differs from the series by O(1/g): 6 % at the
@@ -534,7 +799,7 @@ class HeTorrance(BRDFModel):
     """
 
     name = "he-torrance"
-    compared = False  # its fit takes 2-3 min a table here: ``--models he-torrance`` adds it
+    compared = False  # ``--models he-torrance`` adds it (a MERL-size fit: ~40 s CPU here)
     published_fits = {"NganHe": _ngan_he}
     family = "physically based"
     has_diffuse = True
@@ -562,9 +827,10 @@ class HeTorrance(BRDFModel):
         ParameterSpec("tau", 3.0, (0.1, 500.0), unit="um", log=True,
                       doc="autocorrelation length tau of the surface heights"),
         ETA, K,
-        ParameterSpec("series", "exact", choices=("exact", "westin"),
-                      doc="evaluation of the directional-diffuse series: exact (to 1e-9) or "
-                          "Westin's (bbm NganHe: 64 terms, rough limit for g > 18)"),
+        ParameterSpec("series", "table", choices=tuple(SERIES_CODES),
+                      doc="evaluation of the directional-diffuse series: table (to 1e-6), "
+                          "exact (to 1e-9) or Westin's (bbm NganHe: 64 terms, rough limit "
+                          "for g > 18)"),
     )
 
     def _resolve(self, raw, bands):
@@ -580,11 +846,17 @@ class HeTorrance(BRDFModel):
         above = (wi[:, 2] > 0) & (wo[:, 2] > 0)
         f = np.zeros((wi.shape[0], nb))
         i = np.flatnonzero(above)
-        if i.size:
-            f[i] = lobe(wi[i], wo[i], lam, n, k, sigma0, tau, p["series"] == "westin")
-        f *= np.broadcast_to(np.asarray(p["ks"], np.float64), (nb,))
+        ks = np.broadcast_to(np.asarray(p["ks"], np.float64), (nb,))
+        if i.size and np.any(ks != 0):  # a lobe scaled by 0 is 0 (a fit's diffuse basis)
+            f[i] = lobe(wi[i], wo[i], lam, n, k, sigma0, tau, p["series"], compiled=False)
+        f *= ks
         f += np.broadcast_to(np.asarray(p["kd"], np.float64), (nb,)) / np.pi
         return f.reshape(*shape, nb)
+
+    def _eval_compiled(self, wi, wo, bands, p):
+        n, k = conductor_index(p["eta"], p["k"])
+        return compiled_lobe(wi, wo, wavelengths_um(bands), n, k, p["ks"], p["kd"],
+                             p["sigma0"], p["tau"], p["series"])
 
     def specular_reflectance(self, wi, bands: Bands | str = "rgb") -> np.ndarray:
         """The fraction of light from ``wi`` that the specular spike (Eq. 74) reflects into

@@ -70,7 +70,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import os
 import re
 import threading
 from pathlib import Path
@@ -78,7 +77,7 @@ from pathlib import Path
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
-from brdfkit.files import atomic_write
+from brdfkit.files import atomic_write, tables_dir
 from brdfkit.terms import fresnel
 from brdfkit.terms.distribution import BECKMANN_G1, DISTRIBUTIONS, distribution
 from brdfkit.terms.masking import (
@@ -233,17 +232,6 @@ def albedo_table(dist: str, mask: str, g1: str = "exact", cache=None) -> AlbedoT
             table = _load_or_compute(key, folder)
             _MEMORY[(key, folder)] = table
         return table
-
-
-def tables_dir(cache=None) -> Path:
-    """``cache`` or $BRDFKIT_CACHE_DIR or platformdirs' user cache of brdfkit, + tables/."""
-    if cache is None:
-        cache = os.environ.get("BRDFKIT_CACHE_DIR")
-    if cache is None:
-        import platformdirs
-
-        cache = platformdirs.user_cache_dir("brdfkit")
-    return Path(cache) / "tables"
 
 
 def table_path(key: tuple[str, str, str], folder: Path) -> Path | None:

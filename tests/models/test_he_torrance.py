@@ -142,14 +142,23 @@ def dd_paper(wi, wo, lam, n, k, sigma0, tau):
                                            (0.05, 8.0, (0.2, 0.5, 1.1), (3.1, 2.5, 1.9)),
                                            (1.2, 10.0, (2.3, 2.4, 2.5), (0.1, 0, 0))])
 def test_lobe_is_the_paper_formula(sigma0, tau, n, k):
+    """The exact series to 2e-8, the tabulated one (the default) to its 1e-6 (and 0 where S
+    < e^-200), in float64 and (the tabulated one) float32 directions."""
     wi, wo = pairs(12, 1)
     wm, wn = pairs(12, 2, spread=0.05)
     wi, wo = np.concatenate([wi, wm]), np.concatenate([wo, wn])
-    model = make_model("he-torrance", {"sigma0": sigma0, "tau": tau, "eta": list(n),
-                                       "k": list(k), "ks": 1.0, "kd": 0.0})
     expected = dd_paper(wi, wo, RGB_UM, n, k, sigma0, tau)
     assert np.count_nonzero(expected > 1e-3) > 5
-    np.testing.assert_allclose(model.eval(wi, wo), expected, rtol=2e-8, atol=1e-300)
+    for series, rtol, atol in (("exact", 2e-8, 1e-300), ("table", 1.2e-6, 1e-50)):
+        model = make_model("he-torrance", {"sigma0": sigma0, "tau": tau, "eta": list(n),
+                                           "k": list(k), "ks": 1.0, "kd": 0.0,
+                                           "series": series})
+        np.testing.assert_allclose(model.eval(wi, wo), expected, rtol=rtol, atol=atol)
+    single = model.eval(wi.astype(np.float32), wo.astype(np.float32))
+    assert single.dtype == np.float32
+    expected = dd_paper(wi.astype(np.float32).astype(float), wo.astype(np.float32).astype(float),
+                        RGB_UM, n, k, sigma0, tau)
+    np.testing.assert_allclose(single, expected, rtol=2e-6, atol=1e-30)
 
 
 def test_uniform_diffuse_and_scale():
@@ -162,7 +171,7 @@ def test_uniform_diffuse_and_scale():
 
 def test_rgb_channels_are_taken_at_the_stated_wavelengths():
     wi, wo = pairs(30, 4, spread=0.2)
-    for series in ("exact", "westin"):
+    for series in ("table", "exact", "westin"):
         model = make_model("he-torrance", {"kd": 0.1, "sigma0": 0.3, "tau": 6.0,
                                            "eta": 1.6, "series": series})
         rgb = model.eval(wi, wo, "rgb")
@@ -227,7 +236,12 @@ def test_compiled_and_numpy_forms_agree():
     g3, b3 = g[:6000].reshape(-1, 3) / 1e3, b[:6000].reshape(-1, 3)
     a, c = he.log_westin_series(g3, b3, True), he.log_westin_series(g3, b3, False)
     np.testing.assert_allclose(np.exp(a), np.exp(c), rtol=1e-11, atol=0)
+    a = he.log_series_table(g, b, compiled=True)
+    c = he.log_series_table(g, b, compiled=False)
+    assert np.array_equal(np.isfinite(a), np.isfinite(c)) and np.isfinite(a).mean() > 0.3
+    np.testing.assert_allclose(a[np.isfinite(a)], c[np.isfinite(c)], rtol=0, atol=1e-11)
     for params in ({}, {"sigma0": 0.06, "tau": 28.0}, {"sigma0": 3.0, "tau": 20.0},
+                   {"series": "exact"}, {"series": "exact", "sigma0": 3.0, "tau": 20.0},
                    {"series": "westin", "sigma0": 0.4, "tau": 20.0}):
         wi, wo = pairs(3000, 14)
         wm, wn = pairs(3000, 15, spread=0.03)
@@ -235,9 +249,41 @@ def test_compiled_and_numpy_forms_agree():
         p = make_model("he-torrance", params)._resolve(
             dict(make_model("he-torrance", params).params.items()), Bands.rgb())
         args = (wi, wo, np.array(RGB_UM), p["eta"], p["k"], p["sigma0"], p["tau"],
-                p["series"] == "westin")
+                p["series"])
         fast, readable = he.lobe(*args, compiled=True), he.lobe(*args, compiled=False)
         np.testing.assert_allclose(fast, readable, rtol=1e-11, atol=0)
+
+
+def test_table_is_the_series_to_1e_6():
+    """The tabulated series (the default) against the exact one: within 1e-6 of ln S where
+    ln S >= -200 on the grid (x = ln g in [-12, 12.5], y = √(b/(1 + g)) up to 48, both
+    pieces of y and their joint, and nodes); 0 beyond y = 48, where the exact S is below
+    the table's bound (at most e^-200); the exact series off the grid's x."""
+    rng = np.random.default_rng(23)
+    x = np.concatenate([rng.uniform(-12, 12.5, 40000), rng.uniform(-12, 12.5, 2000),
+                        np.round(rng.uniform(-12, 12.5, 2000) / 0.05) * 0.05])
+    y = np.concatenate([rng.uniform(0, 48, 20000), rng.uniform(0, 10, 20000),
+                        rng.uniform(9.9, 10.1, 2000), np.round(rng.uniform(0, 48, 2000) / 0.05)
+                        * 0.05])
+    g = np.exp(x)
+    b = y * y * (1 + g)
+    exact = he.log_series(g, b)
+    got = he.log_series_table(g, b)
+    live = exact >= -200
+    assert live.mean() > 0.5
+    assert np.max(np.abs(got[live] - exact[live])) < 1e-6
+    assert np.all(got[~live] < -190)
+    _, meta = he.series_table()
+    assert meta[11] < -200
+    far = rng.uniform(48.01, 200, 500)
+    gx = np.exp(rng.uniform(-12, 12.5, 500))
+    assert np.all(he.log_series_table(gx, far**2 * (1 + gx)) == -np.inf)
+    assert np.all(he.log_series(gx, far**2 * (1 + gx)) < meta[11])
+    off = np.exp(np.concatenate([rng.uniform(-16, -12.01, 200), rng.uniform(12.51, 14, 50)]))
+    bo = rng.uniform(0, 30, 250) ** 2 * (1 + off)
+    for compiled in (True, False):
+        np.testing.assert_array_equal(he.log_series_table(off, bo, compiled),
+                                      he.log_series(off, bo, compiled=compiled))
 
 
 def test_westin_series_is_its_definition():
@@ -339,6 +385,8 @@ def test_positive_and_zero_below_the_horizon():
     v = rng.normal(size=(2, 5000, 3))
     v /= np.linalg.norm(v, axis=-1, keepdims=True)
     v[0, :10, 2], v[0, :10, :2] = 1e-12, np.sqrt(0.5 - 0.5e-24)  # grazing
+    up = np.flatnonzero(v[0, :, 2] > 0.1)[:20]
+    v[1, up] = v[0, up] * [-1, -1, 1]  # mirror pairs: the lobe of σ0 = 1e-3, τ = 500 is there
     for params in ({}, {"sigma0": 20.0, "tau": 0.1}, {"sigma0": 1e-3, "tau": 500.0}):
         f = make_model("he-torrance", dict(params, kd=0.0)).eval(v[0], v[1], "380:780:100")
         below = (v[0, :, 2] <= 0) | (v[1, :, 2] <= 0)
