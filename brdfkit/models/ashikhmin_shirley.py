@@ -7,12 +7,12 @@ import functools
 import numpy as np
 
 from brdfkit.geometry.vectors import dot, half_vector
-from brdfkit.models import pieces
+from brdfkit.models import fast_math, pieces
 from brdfkit.models.base import BRDFModel
-from brdfkit.models.kernels import BLOCK, U, band_factor, not_unit, power, run_pairs
+from brdfkit.models.fast_math import UNDERFLOW, fast_exp, fast_log
+from brdfkit.models.kernels import BLOCK, CHUNK, U, band_factor, not_unit, run_pairs
 from brdfkit.models.lobes import HalfVectorSampling
 from brdfkit.models.registry import make_model, register
-from brdfkit.models.ward import UNDERFLOW
 from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.params import ParameterSpec
 from brdfkit.spectral.bands import Bands
@@ -98,8 +98,7 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
         d = (28 / (23 * np.pi)) * p["rd"] * (1 - p["rs"])
         return run_pairs(_kernel(), wi, wo, nb, band_factor(p["ks"], nb, real),
                          band_factor(p["rs"], nb, real), band_factor(d, nb, real), real(nu),
-                         real(nv), bool(real(nu) == int(real(nu)) and 0 <= nu <= 1024),
-                         real(np.sqrt((nu + 1) * (nv + 1)) / (2 * np.pi)),
+                         real(nv), real(np.sqrt((nu + 1) * (nv + 1)) / (2 * np.pi)),
                          real(UNDERFLOW[real]))
 
     @staticmethod
@@ -158,54 +157,54 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
 prange = range  # numba's prange in the compiled namespace
 
 
-def _ashikhmin_shirley_kernel(wi, wo, ks, rs, d, nu, nv, whole, scale, underflow, out, tol,
-                              real):
+def _ashikhmin_shirley_kernel(wi, wo, ks, rs, d, nu, nv, scale, underflow, out, tol, real):
     """``d``: 28/(23π) rd (1 - rs) on each band; ``scale``: sqrt((nu+1)(nv+1))/(2π);
-    (n·h)^e: where nu = nv, e = nu, by :func:`brdfkit.models.kernels.power` for a whole nu
-    up to 1024 (``whole``), else exp(e ln(n·h)) (numba's pow took ~60 ns a call, twice log
-    and exp); 0 where 2 e (1 - n·h)/(1 + n·h) exceeds ``underflow`` (ln x <= 2 (x - 1)/(x + 1)
-    for 0 < x <= 1, so (n·h)^e < exp(-underflow) there) or e ln(n·h) < -``underflow``
-    (:data:`brdfkit.models.ward.UNDERFLOW`)."""
+    (n·h)^e = exp(e ln(n·h)) by :mod:`brdfkit.models.fast_math` (branch-free: a loop of it
+    vectorizes, where libm's pow or repeated squaring did not), 0 where e ln(n·h) <
+    -``underflow`` (:data:`brdfkit.models.fast_math.UNDERFLOW`). Per chunk of pairs, one
+    vectorizable loop computes the lobe, a second writes the bands."""
     pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
     tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
     not_units = np.zeros(tasks, real)
     for task in prange(tasks):
-        bad = real(0)
+        bad_here = real(0)
+        lobe, a, c = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+        ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
         start = task * U(BLOCK)
-        for p in range(start, min(pairs, start + U(BLOCK))):
-            i = U(3) * p
-            xi, yi, zi, zo = wi[i], wi[i + U(1)], wi[i + U(2)], wo[i + U(2)]
-            x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + zo
-            r = np.sqrt(x * x + y * y + z * z)
-            hx, hy, hz = x / r, y / r, z / r
-            kh = xi * hx + yi * hy + zi * hz
-            sx, sy = hx * hx, hy * hy
-            sin2 = sx + sy
-            e = (nu * sx + nv * sy) / sin2 if sin2 > real(0) else real(0)
-            nh = max(hz, real(0))
-            lobe_h = real(0)  # (n·h)^e; 0 where a bound puts it below exp(-underflow)
-            if real(2) * e * (real(1) - nh) < underflow * (real(1) + nh):
-                if nu == nv and whole:  # e = nu
-                    lobe_h = power(nh, nu, real)
-                else:
-                    t = e * np.log(nh)
-                    lobe_h = np.exp(t) if t > -underflow else real(0)
-            lobe = scale * lobe_h / (real(4) * kh * max(zi, zo))
-            mi, mo = real(1) - zi / real(2), real(1) - zo / real(2)
-            mi2, mo2 = mi * mi, mo * mo
-            a = (real(1) - mi2 * mi2 * mi) * (real(1) - mo2 * mo2 * mo)
-            c = min(max(kh, real(0)), real(1))
-            above = (zi > real(0)) & (zo > real(0))
-            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-            for b in range(nb):
-                v = lobe * (ks[b] * schlick_reflectance(c, rs[b], real)) + d[b] * a
-                out[p * nb + b] = v if above else real(0)
-        not_units[task] = bad
+        for lo in range(start, min(pairs, start + U(BLOCK)), U(CHUNK)):
+            m = min(pairs, lo + U(CHUNK)) - lo
+            for q in range(m):
+                i = U(3) * (lo + q)
+                xi, yi, zi, zo = wi[i], wi[i + U(1)], wi[i + U(2)], wo[i + U(2)]
+                x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + zo
+                r = np.sqrt(x * x + y * y + z * z)
+                hx, hy, hz = x / r, y / r, z / r
+                kh = xi * hx + yi * hy + zi * hz
+                sx, sy = hx * hx, hy * hy
+                sin2 = sx + sy
+                e = (nu * sx + nv * sy) / sin2 if sin2 > real(0) else real(0)
+                t = e * fast_log(max(hz, real(0)), real)
+                lobe_h = fast_exp(max(t, -underflow), real) if t > -underflow else real(0)
+                lobe[q] = scale * lobe_h / (real(4) * kh * max(zi, zo))
+                mi, mo = real(1) - zi / real(2), real(1) - zo / real(2)
+                mi2, mo2 = mi * mi, mo * mo
+                a[q] = (real(1) - mi2 * mi2 * mi) * (real(1) - mo2 * mo2 * mo)
+                c[q] = min(max(kh, real(0)), real(1))
+                ok[q] = (zi > real(0)) & (zo > real(0))
+                bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for q in range(m):
+                bad_here += bad[q]
+            for q in range(m):
+                j = (lo + q) * nb
+                for b in range(nb):
+                    v = lobe[q] * (ks[b] * schlick_reflectance(c[q], rs[b], real)) + d[b] * a[q]
+                    out[j + b] = v if ok[q] else real(0)
+        not_units[task] = bad_here
     return int(not_units.sum())
 
 
 @functools.cache
 def _kernel():
     return compile_kernels(globals(), [_ashikhmin_shirley_kernel],
-                           inline=[not_unit, power, schlick_reflectance],
+                           inline=[not_unit, schlick_reflectance, *fast_math.inline()],
                            fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

@@ -13,9 +13,10 @@ from scipy import special
 
 from brdfkit.geometry.mixture import mixture_sample
 from brdfkit.geometry.vectors import reflect, spherical_to_cartesian
-from brdfkit.models import kernels, pieces
+from brdfkit.models import fast_math, kernels, pieces
 from brdfkit.models.base import BRDFModel, resolve_values
-from brdfkit.models.kernels import BLOCK, U, not_unit
+from brdfkit.models.fast_math import fast_acos, fast_exp, fast_expm1, fast_log
+from brdfkit.models.kernels import BLOCK, CHUNK, U, not_unit
 from brdfkit.models.lobes import half_vector_jacobian, upper_half_vector
 from brdfkit.models.registry import make_model, register
 from brdfkit.params import ParameterSpec
@@ -394,7 +395,7 @@ class BagherSGD(BRDFModel):
 
 
 # the compiled kernel (brdfkit.parallel.compile_kernels; the calling convention of
-# kernels.run_pairs): BagherSGD._eval on one pair at a time ---------------------------------
+# kernels.run_pairs): BagherSGD._eval in chunks of pairs -------------------------------------
 prange = range  # numba's prange in the compiled namespace
 ONE_MARGIN = 2.0**-56
 """Λ (e^(c (θ - θ0)^k) - 1) below which G1 = 1 - that rounds to 1 in float64 (half its ulp
@@ -429,73 +430,89 @@ def sgd_kernel_inputs(p, nb: int) -> tuple[np.ndarray, ...]:
     return d_rows, g_rows, f_rows, d_of, g_of, f_of
 
 
-def sgd_shadowing(cos_theta, rows, j, real):
-    """G1 of :func:`shadowing_g1` for one direction and row j of the G1 table (read entry
-    by entry: a row view would count references in the loop)."""
-    if cos_theta > rows[j, 0]:
-        return real(1)
-    m = np.arccos(min(max(cos_theta, real(-1)), real(1))) - rows[j, 1]
-    y = rows[j, 3] * max(m, real(1e-300)) ** rows[j, 2]
-    em = y * (real(1) + y * (real(0.5) + y * real(1 / 6))) if y < real(1e-5) else np.expm1(y)
-    return max(em * rows[j, 4] + real(1), real(0))
+def sgd_shadowing(cos_theta, cos_limit, theta0, k, log_c, neg_lam, real):
+    """G1 of :func:`shadowing_g1` for one direction and one row of the G1 table (log c in
+    place of c): 1 above ``cos_limit``, else max(0, 1 - Λ expm1(exp(a))), a = k log(max(θ -
+    θ0, 1e-300)) + log c within [-700, T_MAX], θ = acos(cos θ) (G1 rounds to 1 below a =
+    -700 for Λ <= 1e8, the bound: raising a to -700 keeps the subnormals out); branch-free,
+    in :mod:`fast_math`'s functions (a loop of it vectorizes)."""
+    m = fast_acos(min(max(cos_theta, real(-1)), real(1)), real) - theta0
+    a = min(max(k * fast_log(max(m, real(1e-300)), real) + log_c, real(-700)), real(T_MAX))
+    g = max(fast_expm1(fast_exp(a, real), real) * neg_lam + real(1), real(0))
+    return real(1) if cos_theta > cos_limit else g
 
 
-def sgd_density(tan2, rows, j, real):
-    """D of :func:`sgd_d` for tan²θh = tan2 and row j of the D table: K/π e^(-t) t^(-p)
-    (1 + tan²θh)², in the log form of sgd_d where that is near the underflow or not
-    finite."""
-    alpha, neg_p, log_k = rows[j, 0], rows[j, 1], rows[j, 2]
+def sgd_density(tan2, alpha, neg_p, log_k, real):
+    """D of :func:`sgd_d` for tan²θh = tan2 and one row of the D table: exp(-p log t - t +
+    2 log(1 + tan²θh) + log K - log π) (``log_k`` holds log K - log π), 0 where not
+    finite; branch-free, in :mod:`fast_math`'s functions."""
     t = tan2 / alpha + alpha
-    if neg_p == real(-0.5):
-        tp = real(1) / np.sqrt(t)
-    elif neg_p == real(0):
-        tp = real(1)
-    else:
-        tp = t ** neg_p
-    one_plus = real(1) + tan2
-    d = np.exp(log_k - t) * tp * (one_plus * one_plus)
-    if not d > real(1e-280):  # (and NaN)
-        d = np.exp(np.log(t) * neg_p - t + real(2) * np.log1p(tan2) + log_k)
-        d = d if abs(d) < real(np.inf) else real(0)
-    return d
+    d = fast_exp(fast_log(t, real) * neg_p - t + real(2) * fast_log(real(1) + tan2, real)
+                 + log_k, real)
+    return d if abs(d) < real(np.inf) else real(0)
 
 
 def _sgd_kernel(wi, wo, ks, d_rows, g_rows, f_rows, d_of, g_of, f_of, out, tol, real):
     """ks F D G1(θi) G1(θo) / (4 cos θi cos θo) (:meth:`BagherSGD._eval`), 0 below the
-    horizon and where it is not finite."""
+    horizon and where it is not finite. Per chunk of pairs (:data:`kernels.CHUNK`): one
+    vectorizable loop for the geometry, one per row of the D, G1 and F tables, then the
+    bands (pair-major)."""
     pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
-    nd, ng, nf = d_rows.shape[0], g_rows.shape[0], f_rows.shape[0]
+    nd, ng, nf = U(d_rows.shape[0]), U(g_rows.shape[0]), U(f_rows.shape[0])
+    chunk = U(CHUNK)
     tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
     not_units = np.zeros(tasks, real)
     for task in prange(tasks):
-        bad = real(0)
-        d, g, fr = np.empty(nd, real), np.empty(ng, real), np.empty(nf, real)
+        bad_here = real(0)
+        tan2, cd, m5 = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+        ci, co, inv_den = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+        ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
+        d, g, fr = (np.empty(nd * chunk, real), np.empty(ng * chunk, real),
+                    np.empty(nf * chunk, real))
         start = task * U(BLOCK)
-        for p in range(start, min(pairs, start + U(BLOCK))):
-            i = U(3) * p
-            ci, co = wi[i + U(2)], wo[i + U(2)]
-            bx, by, bz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], ci + co
-            hz2 = bz * bz
-            tan2 = (bx * bx + by * by) / hz2
-            cos_d = (wi[i] * bx + wi[i + U(1)] * by + ci * bz) / np.sqrt(
-                hz2 + bx * bx + by * by)
-            cd = min(max(cos_d, real(0)), real(1))
-            m = real(1) - cd
-            m5 = m * m * m * m * m
+        for lo in range(start, min(pairs, start + U(BLOCK)), chunk):
+            m = min(pairs, lo + chunk) - lo
+            for q in range(m):
+                i = U(3) * (lo + q)
+                zi, zo = wi[i + U(2)], wo[i + U(2)]
+                bx, by, bz = wi[i] + wo[i], wi[i + U(1)] + wo[i + U(1)], zi + zo
+                hz2 = bz * bz
+                tan2[q] = (bx * bx + by * by) / hz2
+                cos_d = (wi[i] * bx + wi[i + U(1)] * by + zi * bz) / np.sqrt(
+                    hz2 + bx * bx + by * by)
+                c = min(max(cos_d, real(0)), real(1))
+                mc = real(1) - c
+                cd[q], m5[q] = c, mc * mc * mc * mc * mc
+                ci[q], co[q], inv_den[q] = zi, zo, real(0.25) / (zi * zo)
+                ok[q] = (zi > real(0)) & (zo > real(0))
+                bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
             for j in range(nd):
-                d[j] = sgd_density(tan2, d_rows, j, real)
+                alpha, neg_p, log_k = d_rows[j, 0], d_rows[j, 1], d_rows[j, 2]
+                row = j * chunk
+                for q in range(m):
+                    d[row + q] = sgd_density(tan2[q], alpha, neg_p, log_k, real)
             for j in range(ng):
-                g[j] = sgd_shadowing(ci, g_rows, j, real) * sgd_shadowing(co, g_rows, j, real)
+                limit, theta0, k = g_rows[j, 0], g_rows[j, 1], g_rows[j, 2]
+                log_c, neg_lam = np.log(g_rows[j, 3]), g_rows[j, 4]
+                row = j * chunk
+                for q in range(m):
+                    g[row + q] = (sgd_shadowing(ci[q], limit, theta0, k, log_c, neg_lam, real)
+                                  * sgd_shadowing(co[q], limit, theta0, k, log_c, neg_lam,
+                                                  real))
             for j in range(nf):
                 f0, f1 = f_rows[j, 0], f_rows[j, 1]
-                fr[j] = max(f0 + (real(1) - f0) * m5 - f1 * cd, real(0))
-            den = real(4) * ci * co
-            above = (ci > real(0)) & (co > real(0))
-            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-            for b in range(nb):
-                v = ks[b] * fr[f_of[b]] * d[d_of[b]] * g[g_of[b]] / den
-                out[p * nb + b] = v if above & (abs(v) < real(np.inf)) else real(0)
-        not_units[task] = bad
+                row = j * chunk
+                for q in range(m):
+                    fr[row + q] = max(f0 + (real(1) - f0) * m5[q] - f1 * cd[q], real(0))
+            for q in range(m):
+                bad_here += bad[q]
+            for q in range(m):
+                j = (lo + q) * nb
+                for b in range(nb):
+                    v = (ks[b] * fr[U(f_of[b]) * chunk + q] * d[U(d_of[b]) * chunk + q]
+                         * g[U(g_of[b]) * chunk + q] * inv_den[q])
+                    out[j + b] = v if ok[q] & (abs(v) < real(np.inf)) else real(0)
+        not_units[task] = bad_here
     return int(not_units.sum())
 
 
@@ -504,5 +521,5 @@ def _sgd_kernel_compiled():
     from brdfkit.parallel import FAST_MATH, compile_kernels
 
     return compile_kernels(globals(), [_sgd_kernel],
-                           inline=[not_unit, sgd_shadowing, sgd_density],
+                           inline=[not_unit, *fast_math.inline(), sgd_shadowing, sgd_density],
                            fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]

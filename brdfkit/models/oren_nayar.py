@@ -6,8 +6,9 @@ import functools
 
 import numpy as np
 
-from brdfkit.models import pieces
+from brdfkit.models import fast_math, pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.fast_math import acos01  # noqa: F401 (the kernel's, by name)
 from brdfkit.models.kernels import BLOCK, CHUNK, U, band_factor, not_unit, run_pairs
 from brdfkit.models.registry import register
 from brdfkit.parallel import FAST_MATH, compile_kernels
@@ -118,33 +119,6 @@ class OrenNayar(BRDFModel):
 
 # the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------
 prange = range  # numba's prange in the compiled namespace
-_ASIN_P = (1.66666666666666657415e-01, -3.25565818622400915405e-01, 2.01212532134862925881e-01,
-           -4.00555345006794114027e-02, 7.91534994289814532176e-04, 3.47933107596021167570e-05)
-_ASIN_Q = (-2.40339491173441421878e+00, 2.02094576023350569471e+00,
-           -6.88283971605453293030e-01, 7.70381505559019352791e-02)
-
-
-def _asin_rational(z, real):
-    """R(z) of fdlibm's asin/acos (e_asin.c, Sun Microsystems 1993): asin(x) = x + x R(x²)
-    on [0, 1/2]."""
-    p0, p1, p2, p3, p4, p5 = _ASIN_P
-    q1, q2, q3, q4 = _ASIN_Q
-    p = z * (real(p0) + z * (real(p1) + z * (real(p2) + z * (real(p3) + z * (real(p4)
-                                                                             + z * real(p5))))))
-    return p / (real(1) + z * (real(q1) + z * (real(q2) + z * (real(q3) + z * real(q4)))))
-
-
-def acos01(x, real):
-    """acos(x) for x in [0, 1] as fdlibm computes it (π/2 - asin(x) to 1/2, 2 asin(sqrt((1 -
-    x)/2)) above; within 1 ulp of np.arccos in float64), in arithmetic and one sqrt, so that a
-    loop calling it vectorizes (libm's acos does not)."""
-    small = real(np.pi / 2) - (x + x * _asin_rational(x * x, real))
-    z = (real(1) - x) * real(0.5)
-    s = np.sqrt(z)
-    large = real(2) * (s + s * _asin_rational(z, real))
-    return small if x <= real(0.5) else large
-
-
 def _cosines(wi, wo, i, real):
     """cos α, cos β (α = max(θi, θo), β = min), sin α, sin β, cos Δ (0 where either direction
     is the normal) and whether both directions are above the horizon, for the pair at i."""
@@ -216,5 +190,5 @@ def _oren_nayar_kernel(wi, wo, a, b, c1, b0, c3, k2, full, out, tol, real):
 @functools.cache
 def _kernel():
     return compile_kernels(globals(), [_oren_nayar_kernel],
-                           inline=[not_unit, _asin_rational, acos01, _cosines],
+                           inline=[not_unit, *fast_math.inline(), _cosines],
                            fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]
