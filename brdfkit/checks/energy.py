@@ -24,6 +24,8 @@ unbiased for any sampler whose pdf covers the lobe.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from brdfkit.checks.result import CheckResult, WorstCase
@@ -53,7 +55,7 @@ def refined_sweep(integrand, directions, rtol: float = 1e-5, start=(8, 128), lev
     """
 
     def estimate(w, nodes):
-        dirs, weights = mirror_quadrature(w, *nodes)
+        dirs, weights = cached_quadrature(tuple(float(c) for c in w), *nodes)
         return weights @ integrand(w, dirs)
 
     nodes = tuple(start)
@@ -71,6 +73,15 @@ def refined_sweep(integrand, directions, rtol: float = 1e-5, start=(8, 128), lev
         if done.all():
             break
     return values, errors, used, bool(done.all())
+
+
+@functools.lru_cache(maxsize=64)
+def cached_quadrature(w: tuple, *nodes) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`~brdfkit.geometry.quadrature.mirror_quadrature` of direction ``w`` (a tuple),
+    kept per process (not to be written: writable, since numba compiles a read-only
+    array as another type): every check of a report sweeps the same directions at the
+    same node counts, and building the nodes costs as much as evaluating a model on them."""
+    return mirror_quadrature(np.array(w), *nodes)
 
 
 def albedo_quadrature(brdf, directions, bands, **refine):

@@ -29,10 +29,12 @@ from brdfkit.files import atomic_write
 from brdfkit.fitting.driver import fit
 from brdfkit.fitting.result import FitResult
 
-FIT_VERSION = 2
+FIT_VERSION = 3
 """Raised whenever fit() may return something else for the same inputs (2: the objective's
-normal-equation loss and the gradient-based local stages of issue 15), so that fits kept
-by an older brdfkit of the same version string are made again."""
+normal-equation loss and the gradient-based local stages of issue 15; 3: the albedo-
+constrained solve exact (NNLS) with its multipliers in the gradient, LBFGS to a finer step
+tolerance, BOBYQA after it where the limit binds), so that fits kept by an older brdfkit
+of the same version string are made again."""
 NOT_IN_KEY = ("progress",)
 """fit() arguments that do not change the result."""
 

@@ -7,7 +7,9 @@ fit may be anisotropic). Its nodes do not depend on the parameters, so the const
 is a smooth function of them, and, being linear in f, it is linear in the parameters in
 which the model is linear: the objective (``objective.Objective``) solves those under
 a ≤ 1 exactly, as a bounded least-squares problem with linear inequality constraints
-(SLSQP, Kraft 1988), while the optimizer moves the others. Where no parameter is
+(a least-distance problem solved by NNLS, Lawson & Hanson 1974; SLSQP where that fails),
+while the optimizer moves the others, with the gradient of the Lagrangian (the solve's
+multipliers times ∂a/∂z) where the limit binds. Where no parameter is
 linear, or the loss is not affine in f, the linear entries are scaled down until
 a ≤ 1 (a reparametrization onto the feasible set), and with none at all an infeasible
 point is penalized.
@@ -24,6 +26,8 @@ fits once more with the limit lowered by the excess.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
@@ -56,20 +60,8 @@ class AlbedoQuadrature:
         """The albedo the fit may reach (:data:`LIMIT`, or below it where the final check
         found the quadrature's error above it)."""
         phis = (0.0, 90.0) if anisotropic else (0.0,)
-        wi, wo, weight, starts = [], [], [], []
-        for t in theta_deg:
-            for p in phis:
-                w = spherical_to_cartesian(np.radians(t), np.radians(p))
-                dirs, wts = mirror_quadrature(w, *(nodes if t <= GRAZING_DEG
-                                                   else GRAZING_NODES))
-                starts.append(sum(len(x) for x in wo))
-                wi.append(np.broadcast_to(w, dirs.shape))
-                wo.append(dirs)
-                weight.append(wts * dirs[:, 2])
-        self.wi = np.ascontiguousarray(np.concatenate(wi))
-        self.wo = np.ascontiguousarray(np.concatenate(wo))
-        self.weight = np.concatenate(weight)
-        self.starts = np.array(starts)
+        self.wi, self.wo, self.weight, self.starts = _nodes(
+            tuple(float(t) for t in theta_deg), phis, tuple(nodes))
         self.incidences = [(t, p) for t in theta_deg for p in phis]
 
     @property
@@ -82,6 +74,25 @@ class AlbedoQuadrature:
 
     def albedo(self, f) -> np.ndarray:
         return np.add.reduceat(self.weight[:, None] * np.asarray(f), self.starts, axis=0)
+
+
+@functools.lru_cache(maxsize=8)
+def _nodes(theta_deg: tuple, phis: tuple, nodes: tuple):
+    """(wi, wo, weight × cos θo, start of each incidence's nodes) of
+    :class:`AlbedoQuadrature`, kept per process (a compare makes them for every fit; not
+    to be written, but writable: numba compiles a read-only array as another type)."""
+    wi, wo, weight, starts = [], [], [], []
+    for t in theta_deg:
+        for p in phis:
+            w = spherical_to_cartesian(np.radians(t), np.radians(p))
+            dirs, wts = mirror_quadrature(w, *(nodes if t <= GRAZING_DEG else GRAZING_NODES))
+            starts.append(sum(len(x) for x in wo))
+            wi.append(np.broadcast_to(w, dirs.shape))
+            wo.append(dirs)
+            weight.append(wts * dirs[:, 2])
+    out = (np.ascontiguousarray(np.concatenate(wi)), np.ascontiguousarray(np.concatenate(wo)),
+           np.concatenate(weight), np.array(starts))
+    return out
 
 
 def max_albedo(brdf, bands, anisotropic: bool = True) -> tuple[float, tuple, int]:

@@ -25,9 +25,12 @@
    exact gradient of the objective at the solved linear parameters
    (``Objective.gradient``: Danskin's theorem, with the model's derivatives by central
    differences of only the components an entry changes, a per-band parameter's
-   entries in one step), or forward differences of the objective (step 10⁻⁶ ×
-   max(1, |z|), dim + 1 evaluations) where the albedo constraint binds; where nlopt's
-   LBFGS fails (a line search with no descent), LN_BOBYQA goes on from its best point.
+   entries in one step; where the albedo constraint binds, plus its multipliers times
+   the albedo's derivatives: the Lagrangian's), or forward differences of the objective
+   (step 10⁻⁶ × max(1, |z|), dim + 1 evaluations) where the constrained solve has no
+   multipliers; where nlopt's LBFGS fails (a line search with no descent), LN_BOBYQA
+   goes on from its best point, and where the albedo limit binds at LBFGS's answer
+   (a kink where the binding incidences change) LN_BOBYQA polishes it (same budget).
    On the gold-metallic-paint stand-in (lambert+cook-torrance, ngan) LBFGS reached a
    lower loss in half the evaluations of BOBYQA (232 against 441; 8.989e-4 against
    9.027e-4), and no worse on Ngan's comparison (benchmarks/bench_fit.py).
@@ -69,6 +72,10 @@ FD_STEP = 1e-6
 REFINE_FACTOR = 8
 POLISH_EVALS = 8
 POLISH_FTOL = 1e-6
+XTOL = 1e-7
+LBFGS_XTOL = 1e-10
+"""LBFGS's relative step tolerance: with the exact gradient it stops on its own at a
+minimum; at 1e-7 it stopped short in the albedo limit's narrow valleys (rough_gold)."""
 
 
 def fit(model, table, loss: str = "ngan", *, global_optimizer: str | None = "crs2",
@@ -231,6 +238,13 @@ def _fit_one(model, data: FitData, *, loss, global_optimizer, local_optimizer, s
             if mid is not data:
                 z_best = run(f"polish {local_optimizer} (full table)", LOCAL[local_optimizer],
                              z_best, data, POLISH_EVALS * (dim + 1), ftol=POLISH_FTOL)[0]
+            if LOCAL[local_optimizer] == nlopt.LD_LBFGS and objective.constraint is not None:
+                objective(z_best, data)
+                if objective.active:  # a kink where the binding rows change: BOBYQA
+                    small = mid is sub  # the whole table is the one the local stages saw
+                    z_best = run("bobyqa (albedo limit binds)", nlopt.LN_BOBYQA, z_best, data,
+                                 local_evals if small else POLISH_EVALS * (dim + 1),
+                                 ftol=1e-10 if small else POLISH_FTOL)[0]
     x_best, f_best = objective.full_vector(z_best, data)
     final = params.from_vector(x_best)
     value = loss_fn.value(f_best, data.r, data.cos_i, data.cos_o, data.w_hat, data.channels)
@@ -281,7 +295,7 @@ def _nlopt(algorithm, f, start, lo, hi, maxeval, seed, ftol):
         inner.set_xtol_rel(1e-4)
         opt.set_local_optimizer(inner)
     if algorithm in LOCAL.values():
-        opt.set_xtol_rel(1e-7)
+        opt.set_xtol_rel(LBFGS_XTOL if algorithm == nlopt.LD_LBFGS else XTOL)
         opt.set_ftol_rel(ftol)
     if algorithm == nlopt.GN_ISRES:
         opt.set_population(max(20, 10 * (len(start) + 1)))

@@ -37,14 +37,14 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import lsq_linear, minimize, nnls
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.models.base import Sum
-from brdfkit.params import Parameters
+from brdfkit.params import Parameters, _expression_names, _snap
 from brdfkit.spectral.quantity import Spectrum
 
 INF_SPAN = 1e3
@@ -122,6 +122,9 @@ class Objective:
         self._rows: OrderedDict = OrderedDict()
         self._part_cache: OrderedDict = OrderedDict()
         self._vanish: frozenset = frozenset()
+        self._substitute = False
+        """Whether :meth:`_raw` may put the linear values into a shared ``from_vector``."""
+        self._raw_base: tuple = (None, None)
         """The components that are 0 where the linear entries are 0 (module doc)."""
         rng = np.random.default_rng(seed)
         self.linear: list[LinearParam] = []
@@ -135,7 +138,10 @@ class Objective:
         self._weights = (None, None)
         self.violation = 0.0
         self.active = False
-        """Whether the last solve met the albedo constraint (then :meth:`gradient` is None)."""
+        """Whether the last solve met the albedo constraint."""
+        self.multipliers = None
+        """The albedo rows' multipliers ν (K, nb) of the last solve where it met the
+        constraint and solved it exactly (else None: then :meth:`gradient` is None)."""
         self._groups = None
 
     # evaluation --------------------------------------------------------------
@@ -152,12 +158,30 @@ class Objective:
         key = np.asarray(x, dtype=np.float64).tobytes()
         parts = self._part_cache.get(key)
         if parts is None:
-            raw = dict(self.params.from_vector(x).items())
+            raw = self._raw(x)
             parts = self.model.split(raw) if len(self.components) > 1 else [raw]
             self._part_cache[key] = parts
             while len(self._part_cache) > 4 * (len(self.linear) + 2):
                 self._part_cache.popitem(last=False)
         return parts
+
+    def _raw(self, x) -> dict:
+        """{name: raw value} of ``Parameters.from_vector(x)``. Vectors that differ only in
+        the linear entries (the basis rows of one point) share one ``from_vector``: its
+        values with the linear parameters' own put in as ``from_vector`` makes them, where
+        no tie reads a linear parameter (the same dict, for a fraction of the cost)."""
+        if not self._substitute:
+            return dict(self.params.from_vector(x).items())
+        key = self._at(x, self.linear, 0.0).tobytes()
+        if self._raw_base[0] != key:
+            self._raw_base = (key, dict(self.params.from_vector(x).items()))
+            return dict(self._raw_base[1])
+        raw = dict(self._raw_base[1])
+        for lp in self.linear:
+            p = self.params.parameter(lp.name)
+            values = _snap(np.asarray(x[lp.index], dtype=np.float64), p.spec.bounds)
+            raw[lp.name] = replace(p.value, values=tuple(float(v) for v in values))
+        return raw
 
     def _component(self, k: int, part: dict, data) -> np.ndarray:
         """Component k's values on ``data`` (read-only), kept for the last
@@ -256,6 +280,7 @@ class Objective:
         gram, rhs = _normal(basis, st)
         coef = self._solve(gram, rhs)
         self.active = False
+        self.multipliers = None
         if self.constraint is not None:
             albedo = self._albedo_basis(zero)
             a = albedo[1] + np.einsum("jkc,jc->kc", albedo[0], coef)
@@ -320,17 +345,24 @@ class Objective:
         return value if math.isfinite(value) else 1e300
 
     def gradient(self, z, data) -> np.ndarray | None:
-        """∂L/∂z at z, or None where the albedo constraint binds or nothing is solved.
+        """∂L/∂z at z, or None where nothing is solved, or the albedo constraint binds and
+        its multipliers are not known.
 
         L(z) = min_c Φ(z, c) over a fixed box, so ∂L/∂z = ∂Φ/∂z at the solved c
         (Danskin's theorem; variable projection, Golub & Pereyra 1973):
         2 Σ W (f − r) ∂f/∂z, with ∂f/∂z by central differences of the components that an
-        entry changes (step :data:`GRAD_STEP` × max(1, |z|), one-sided at a bound). The
-        entries of a per-band parameter whose each entry drives only its own band (checked
-        once) are stepped together: one pair of evaluations for all bands."""
+        entry changes (step :data:`GRAD_STEP` × max(1, |z|), one-sided at a bound). Where
+        the albedo constraint a(z, c) ≤ limit binds, the derivative of the Lagrangian:
+        Σ ν ∂a/∂z is added, ν its multipliers (:func:`_constrained_quadratic`), ∂a/∂z by
+        the same differences on the constraint's nodes. The entries of a per-band
+        parameter whose each entry drives only its own band (checked once) are stepped
+        together: one pair of evaluations for all bands."""
         x, f0, basis, coef, _ = self._solved(z, data)
-        if basis is None or self.active:
+        if basis is None or (self.active and self.multipliers is None):
             return None
+        nu = self.multipliers if self.active else None
+        if nu is not None and not np.any(nu > 0):
+            nu = None
         sw, st, _ = self._weight(data)
         if np.ndim(f0):
             st = np.ascontiguousarray((data.r - f0).T) * sw
@@ -349,6 +381,13 @@ class Objective:
                 g[group[0]] = 2 * np.einsum("cs,sc->", e, d) / (up[idx[0]] - down[idx[0]])
             else:
                 g[group] = 2 * np.einsum("cs,sc->c", e, d) / (up[idx] - down[idx])
+            if nu is not None:  # Σ ν Δa (K, nb): the bands together, or each its own
+                da = nu * self.constraint.albedo(self._difference(up, down, parts,
+                                                                  self.constraint))
+                if len(group) == 1:
+                    g[group[0]] += da.sum() / (up[idx[0]] - down[idx[0]])
+                else:
+                    g[group] += da.sum(axis=0) / (up[idx] - down[idx])
         return g
 
     def _difference(self, up, down, parts, data):
@@ -432,7 +471,10 @@ class Objective:
                               for k, c in rows])
             bound = np.array([self.constraint.limit - a0[k, c] for k, c in rows])
             if np.any(big_g @ x > bound + 1e-12):
-                x = _constrained_quadratic(h, g, lo, hi, big_g, bound, x)
+                x, nu = _constrained_quadratic(h, g, lo, hi, big_g, bound, x)
+                self.multipliers = None if nu is None else nu.reshape(a.shape[1], nb)
+            else:
+                self.multipliers = np.zeros((a.shape[1], nb))
         coef = np.zeros((nj, nb))
         for (j, c), v in zip(entries, x, strict=True):
             if c is None:
@@ -466,6 +508,11 @@ class Objective:
             if _refused(self._jointly_affine, probe, points, [*chosen, lp], rng):
                 chosen.append(lp)
         self.linear = chosen
+        items = self.params._items
+        read = {n for p in items.values() if p.expr for n in _expression_names(p.expr, items)}
+        self._substitute = bool(chosen) and not read & {lp.name for lp in chosen} and all(
+            isinstance(self.params.parameter(lp.name).value, Spectrum)
+            and not self.params.parameter(lp.name).spec.log for lp in chosen)
         if chosen:
             zeros = [self._parts(self._at(x, chosen, 0.0)) for x in points]
             self._vanish = frozenset(
@@ -575,14 +622,26 @@ class _Probe:
         return fn(self.wi, self.wo)
 
 
-def _constrained_quadratic(h, g, lo, hi, big_g, bound, x) -> np.ndarray:
-    """argmin xᵀHx − 2gᵀx over lo <= x <= hi and G x <= b (SLSQP), from ``x`` scaled
-    toward 0 until feasible; the scaled start where SLSQP fails or leaves the set."""
+def _constrained_quadratic(h, g, lo, hi, big_g, bound, x) -> tuple[np.ndarray, np.ndarray | None]:
+    """(x, ν): argmin xᵀHx − 2gᵀx over lo <= x <= hi and G x <= b, and the multipliers ν of
+    the rows of G (∂ of the minimum with respect to b is −ν). Exactly, as a least-distance
+    problem solved by NNLS (:func:`_least_distance`); where that fails, SLSQP (Kraft 1988)
+    from ``x`` scaled toward 0 until feasible (ν None), or that scaled start where SLSQP
+    fails or leaves the set."""
     with np.errstate(all="ignore"):
         excess = big_g @ x
         ratio = np.where(excess > bound, np.maximum(bound, 0.0) / excess, 1.0)
     start = np.clip(x * float(np.nan_to_num(ratio.min(), nan=0.0)), lo, hi)
-    res = minimize(lambda v: (v @ h @ v - 2 * g @ v, 2 * (h @ v) - 2 * g), start, jac=True,
+
+    def value(v):
+        return v @ h @ v - 2 * g @ v
+
+    exact = _least_distance(h, g, lo, hi, big_g, bound)
+    if exact is EMPTY:  # no feasible point: SLSQP would end at the start, unmoved
+        return start, (np.zeros(len(bound)) if ratio.min() <= 0 else None)
+    if exact is not None and value(exact[0]) <= value(start) + 1e-12 * abs(value(start)):
+        return exact
+    res = minimize(lambda v: (value(v), 2 * (h @ v) - 2 * g), start, jac=True,
                    method="SLSQP",
                    bounds=[(None if not np.isfinite(a) else a, None if not np.isfinite(b) else b)
                            for a, b in zip(lo, hi, strict=True)],
@@ -590,8 +649,63 @@ def _constrained_quadratic(h, g, lo, hi, big_g, bound, x) -> np.ndarray:
                                  "jac": lambda v: -big_g}],
                    options={"ftol": 1e-12, "maxiter": 200})
     feasible = np.all(big_g @ res.x <= bound + 1e-9) and np.all(res.x >= lo - 1e-12)
-    better = res.x @ h @ res.x - 2 * g @ res.x <= start @ h @ start - 2 * g @ start
-    return np.clip(res.x, lo, hi) if feasible and better else start
+    better = value(res.x) <= value(start)
+    return (np.clip(res.x, lo, hi) if feasible and better else start), None
+
+
+RIDGE = 1e-12
+"""Eigenvalues of H below this fraction of its largest are raised to it in
+:func:`_least_distance` (a semi-definite H: the solution is then the one of least such
+norm; the loss changes by that fraction at most)."""
+
+
+EMPTY = "empty"
+"""What :func:`_least_distance` answers where no point meets the constraints."""
+
+
+def _least_distance(h, g, lo, hi, big_g, bound):
+    """(x, ν) of :func:`_constrained_quadratic` by Lawson & Hanson's reduction (Solving Least
+    Squares Problems, 1974, ch. 23): with H = QΛQᵀ, x = QΛ^(-1/2) y + H⁻¹g turns the problem
+    into min |y|² s.t. E y >= f (LDP), whose solution is y = Eᵀu / (1 − fᵀu) for u the NNLS
+    solution of min |[Eᵀ; fᵀ] u − (0, 1)|, with multipliers 2u / (1 − fᵀu) (1 − fᵀu is the
+    squared residual: 0 where the set is empty). :data:`EMPTY` where it is, None where the
+    answer is not feasible to rounding (then the caller tries SLSQP)."""
+    lam, q = np.linalg.eigh(h)
+    top = lam.max(initial=0.0)
+    if not top > 0:
+        return None
+    lam = np.maximum(lam, RIDGE * top)
+    t = q / np.sqrt(lam)                     # x = t y + x_u
+    x_u = q @ ((q.T @ g) / lam)
+    eye = np.eye(len(g))
+    up, down = np.isfinite(hi), np.isfinite(lo)
+    rows = np.concatenate([big_g, eye[up], -eye[down]])
+    limits = np.concatenate([bound, hi[up], -lo[down]])
+    e = -rows @ t                            # rows x <= limits  <=>  e y >= f
+    f = rows @ x_u - limits
+    scale = np.maximum(np.abs(e).max(axis=1), np.abs(f))
+    scale = np.where(scale > 0, scale, 1.0)  # row scaling: the same set, better conditioned
+    e, f = e / scale[:, None], f / scale
+    n = len(g)
+    a = np.zeros((n + 1, len(f)))
+    a[:n] = e.T
+    a[n] = f
+    rhs = np.zeros(n + 1)
+    rhs[n] = 1.0
+    try:
+        u = nnls(a, rhs, maxiter=50 * a.shape[1])[0]
+    except RuntimeError:  # NNLS iteration limit
+        return None
+    denom = 1.0 - f @ u
+    if not denom > 1e-300:
+        return EMPTY
+    x = t @ (e.T @ u / denom) + x_u
+    slack = limits - rows @ x
+    if np.any(slack < -1e-9 * np.maximum(1.0, np.abs(limits))):
+        return EMPTY if denom < 1e-10 else None
+    x = np.clip(x, lo, hi)
+    nu = 2 * u / denom / scale               # per row of the unscaled constraints
+    return x, nu[:len(bound)]
 
 
 def _bounded_quadratic(h, g, lo, hi) -> np.ndarray:

@@ -28,7 +28,8 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import nullcontext
 from importlib import resources
 from multiprocessing import get_context
@@ -235,9 +236,10 @@ def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), s
     "overview": dict or None}. ``rank``: the statistic each report ranks by
     (:data:`brdfkit.reports.compare.RANKS`); ``fit_options``: further keyword arguments of
     :func:`brdfkit.fitting.fit` for every fit (fixed, tied, bounded parameters), part of the
-    fits' cache key. ``workers`` > 1: the fits and their checks are first made on that
-    many processes (:func:`prefit`, one kernel thread each), then every report reads them
-    from its fit store, so the reports are the same as with one."""
+    fits' cache key. ``workers`` > 1: the fits and their checks are made on that many
+    processes (:func:`prefit`, one kernel thread each), and each table's report (its
+    figures) on them too once its fits are in its fit store, from which it reads them, so
+    the reports are the same as with one."""
     check_rank(rank)
     shipped = not tables
     tables = [Path(t) for t in (tables or default_tables())]
@@ -255,12 +257,15 @@ def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), s
     out = Path(out)
     single = len(tables) == 1
     dirs = [out if single else out / t.stem for t in tables]
-    if workers > 1:
-        prefit(tables, dirs, specs, losses, seed, fit_options, workers, progress)
-    bar = _progress_bar() if progress else nullcontext(None)
+    report_args = (specs, losses, seed, None, figures, command, rank, fit_options)
+    made = (prefit(tables, dirs, specs, losses, seed, fit_options, workers, progress,
+                   report_args) if workers > 1 else {})
+    bar = _progress_bar() if progress and len(made) < len(tables) else nullcontext(None)
     with bar as p:
-        reports = [report_table(t, d, specs, losses, seed, p, figures, command, rank,
-                                fit_options) for t, d in zip(tables, dirs, strict=True)]
+        reports = [made[i] if i in made else
+                   report_table(t, d, specs, losses, seed, p, figures, command, rank,
+                                fit_options)
+                   for i, (t, d) in enumerate(zip(tables, dirs, strict=True))]
         if single:
             return {"index": out / "index.html", "reports": reports, "overview": None}
         ov = overview(reports)
@@ -276,24 +281,56 @@ def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), s
 
 
 def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
-           progress: bool = True) -> None:
+           progress: bool = True, report_args=None) -> dict:
     """Make every (table, spec, loss) fit and its checks on ``workers`` processes ("spawn",
     one kernel thread each: :func:`brdfkit.parallel.one_thread_per_worker`), each into
     its table's fit store (``DIR/fits/``), where :func:`report_table` then finds them;
-    a fit that fails is left to the report, which records the error."""
-    jobs = [(str(t), str(Path(d) / "fits"), spec, loss)
-            for t, d in zip(tables, dirs, strict=True) for loss in losses for spec in specs]
+    a fit that fails is left to the report, which records the error. With
+    ``report_args`` (:func:`report_table`'s arguments after ``out``), each table's report
+    is made on the processes too, as soon as its fits are done (before further fits, so
+    that the figures overlap the fits); returns {table index: report}. The largest tables'
+    fits go first, so that the last jobs to finish are small."""
+    order = sorted(range(len(tables)), key=lambda i: -Path(tables[i]).stat().st_size)
+    fits = deque((i, (str(tables[i]), str(Path(dirs[i]) / "fits"), spec, loss))
+                 for i in order for loss in losses for spec in specs)
+    left = {i: len(losses) * len(specs) for i in range(len(tables))}
+    ready: deque = deque()  # tables whose fits are all done
+    reports = {}
     bar = _progress_bar() if progress else nullcontext(None)
     with bar as p, ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
                                        initializer=one_thread_per_worker) as pool:
-        task = p.add_task(f"fitting on {workers} processes", total=len(jobs)) if p else None
-        futures = {pool.submit(_prefit_one, *job, seed, fit_options): job for job in jobs}
-        for fut in as_completed(futures):
-            table, _, spec, loss = futures[fut]
-            status = fut.result()
-            if p is not None:
-                p.update(task, advance=1, description=f"{Path(table).stem}: {spec} ({loss}) "
-                                                      f"{status}")
+        total = len(fits) + (len(tables) if report_args is not None else 0)
+        task = p.add_task(f"fitting on {workers} processes", total=total) if p else None
+        running = {}
+
+        def submit():
+            while len(running) < workers and (ready or fits):
+                if ready:
+                    i = ready.popleft()
+                    fut = pool.submit(report_table, tables[i], dirs[i], *report_args)
+                    running[fut] = (i, None)
+                else:
+                    i, job = fits.popleft()
+                    running[pool.submit(_prefit_one, *job, seed, fit_options)] = (i, job)
+
+        submit()
+        while running:
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in done:
+                i, job = running.pop(fut)
+                if job is None:
+                    reports[i] = fut.result()
+                    text = f"{Path(tables[i]).stem}: report done"
+                else:
+                    status = fut.result()
+                    left[i] -= 1
+                    if left[i] == 0 and report_args is not None:
+                        ready.append(i)
+                    text = f"{Path(job[0]).stem}: {job[2]} ({job[3]}) {status}"
+                if p is not None:
+                    p.update(task, advance=1, description=text)
+            submit()
+    return reports
 
 
 def _prefit_one(table_path: str, fits_dir: str, spec: str, loss: str, seed: int,

@@ -119,13 +119,22 @@ def test_per_band_entries_are_stepped_together():
     assert ["cook-torrance.eta[0]", "cook-torrance.eta[1]", "cook-torrance.eta[2]"] in groups
 
 
-def test_no_gradient_where_the_albedo_constraint_binds():
+def test_gradient_where_the_albedo_constraint_binds():
     """A Lambertian table of albedo 0.99 fitted by lambert+ggx: the solved albedo plus the
-    lobe's would pass 1, the constraint binds, and the gradient leaves it to differences."""
+    lobe's would pass 1, the constraint binds, and the gradient (the Lagrangian's, with the
+    solve's multipliers) equals central differences of the constrained loss."""
     obj, _, data = _objective(("lambert", {"albedo": 0.99}), "lambert+ggx", constrained=True)
     z = obj.x0[obj.nl_index]
     obj(z, data)
     assert obj.active
-    assert obj.gradient(z, data) is None
+    g = obj.gradient(z, data)
+    assert g is not None and np.any(obj.multipliers > 0)
     a = obj._albedo(obj.full_vector(z, data)[0])
     assert a.max() <= obj.constraint.limit + 1e-9
+    for i in range(len(z)):
+        h = 1e-6 * max(1.0, abs(z[i]))
+        up, down = z.copy(), z.copy()
+        up[i] += h
+        down[i] -= h
+        fd = (obj(up, data) - obj(down, data)) / (2 * h)
+        assert g[i] == pytest.approx(fd, rel=1e-4, abs=1e-7 * max(abs(g).max(), 1e-300))

@@ -171,9 +171,38 @@ def test_constrained_quadratic_matches_a_closed_form():
     """min (x − t)ᵀ(x − t) s.t. x1 + x2 <= 1, x >= 0, t = (0.8, 0.6): the projection onto
     the line, x = t − (t1 + t2 − 1)/2 (1, 1) = (0.6, 0.4)."""
     h, g = np.eye(2), np.array([0.8, 0.6])
-    x = _constrained_quadratic(h, g, np.zeros(2), np.full(2, np.inf), np.ones((1, 2)),
-                               np.array([1.0]), g.copy())
+    x, nu = _constrained_quadratic(h, g, np.zeros(2), np.full(2, np.inf), np.ones((1, 2)),
+                                   np.array([1.0]), g.copy())
     assert x == pytest.approx([0.6, 0.4], abs=1e-7)
+    # stationarity of the Lagrangian: 2 (x − t) + ν (1, 1) = 0, so ν = 0.4
+    assert nu == pytest.approx([0.4], abs=1e-7)
+
+
+def test_constrained_quadratic_multipliers_are_the_derivative_of_the_minimum():
+    """ν_i = −∂ min / ∂b_i: central differences of the minimum in each bound, on a random
+    positive-definite problem with x >= 0, the third row slack (ν = 0)."""
+    rng = np.random.default_rng(3)
+    m = rng.normal(size=(5, 3))
+    free = np.array([1.0, 2.0, 0.5])  # the unconstrained minimum, inside the bounds
+    h = m.T @ m
+    g = h @ free
+    big_g = np.abs(rng.normal(size=(3, 3)))
+    lo, hi = np.zeros(3), np.full(3, np.inf)
+    bound = big_g @ free * np.array([0.5, 0.6, 2.0])
+
+    def minimum(b):
+        x = _constrained_quadratic(h, g, lo, hi, big_g, b, free)[0]
+        assert np.all(big_g @ x <= b + 1e-9)
+        return x @ h @ x - 2 * g @ x
+
+    nu = _constrained_quadratic(h, g, lo, hi, big_g, bound, free)[1]
+    step = 1e-6
+    for i in range(3):
+        db = np.zeros(3)
+        db[i] = step
+        assert -(minimum(bound + db) - minimum(bound - db)) / (2 * step) == pytest.approx(
+            nu[i], rel=1e-4, abs=1e-6)
+    assert nu[2] == 0.0 and np.all(nu >= 0)
 
 
 def test_too_bright_table_is_fitted_within_albedo_one():

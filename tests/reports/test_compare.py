@@ -210,3 +210,21 @@ def test_published_fits_beside_ours(tmp_path, make_table, monkeypatch):
     ours = done["reports"][0]["fits"]["ngan"]["ward"]["losses"]
     assert published["ngan_ward.fit"]["brdfkit_losses"] == ours
     assert "ngan_ward.fit" in (tmp_path / "r" / "index.html").read_text()
+
+
+def test_workers_make_the_same_reports(tmp_path, table_path, make_table):
+    """compare --workers 2 (fits, checks and each table's report with its figures made on
+    two processes) writes the reports and figures that one process writes."""
+    second = make_table(tmp_path / "tiny_lambert.csv", "lambert", {"albedo": "0.5,0.4,0.3"})
+    one = run_compare([table_path, second], tmp_path / "one", SPECS, progress=False)
+    two = run_compare([table_path, second], tmp_path / "two", SPECS, progress=False,
+                      workers=2)
+    for a, b in zip(one["reports"], two["reports"], strict=True):
+        assert a["table"] == b["table"] and a["figures"] == b["figures"] and a["figures"]
+        for spec in SPECS:
+            fa, fb = a["fits"]["ngan"][spec], b["fits"]["ngan"][spec]
+            assert fa["loss_value"] == fb["loss_value"]
+            assert fa["fit"]["parameters"] == fb["fit"]["parameters"]
+        for name in b["figures"].values():
+            assert (tmp_path / "two" / b["table"] / name).is_file()
+    assert two["overview"]["summary"] == one["overview"]["summary"]
