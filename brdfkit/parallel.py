@@ -11,8 +11,8 @@ written once.
   fitting loop's small subsamples included: it needs no thread setting of its own.
 - Waiting threads sleep (:data:`THREAD_ENVIRONMENT`): OpenMP's default spin-wait made a
   2-thread eval 1.3-4x slower than one thread while another process held a core.
-- A worker process of a pool uses one thread (:func:`one_thread_per_worker`): the
-  workers already share the cores.
+- A worker process of a pool takes its share of the cores (:func:`share_cores`): one
+  thread unless it is alone, so that the workers never run more threads than cores.
 - Kernels may ask for the fast-math flags in :data:`FAST_MATH`, never more.
 
 numba is imported on the first compile, never by ``import brdfkit``.
@@ -142,9 +142,18 @@ def _file_digest(file: str) -> bytes:
     return hashlib.sha256(Path(file).read_bytes()).digest()
 
 
-def one_thread_per_worker() -> None:
-    """Give the compiled kernels of this (fresh worker) process one thread, as the first
-    thing the process does. Where numba is already imported (an in-process Dask worker,
-    threads of the caller's own process) its setting is left alone."""
+def threads_per_worker(workers: int) -> int:
+    """The kernel threads of one of ``workers`` processes that share this machine: its
+    share of the cores, at least one (on 2 cores: a pool of one worker gets 2, of two 1)."""
+    return max(1, (os.cpu_count() or 1) // max(1, int(workers)))
+
+
+def share_cores(workers: int = 0) -> None:
+    """Give the compiled kernels of this fresh worker process its share of the cores, as
+    the first thing the process does: :func:`threads_per_worker` of ``workers`` (0, where
+    the pool's size is not known, as in a Dask worker: one thread). Where numba is already
+    imported (an in-process Dask worker, threads of the caller's own process) or the user
+    set ``NUMBA_NUM_THREADS``, that setting is left alone."""
     if "numba" not in sys.modules:
-        os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+        os.environ.setdefault("NUMBA_NUM_THREADS",
+                              str(threads_per_worker(workers) if workers else 1))

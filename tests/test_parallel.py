@@ -54,13 +54,19 @@ def _threads_after(code: str) -> int:
     return int(out)
 
 
-def test_a_fresh_worker_uses_one_thread():
-    one = ("from brdfkit.parallel import one_thread_per_worker; one_thread_per_worker(); "
-           "import numba; print(numba.get_num_threads())")
-    assert _threads_after(one) == 1
-    # where numba already runs (threads of the caller's process) its setting stays
-    late = ("import numba; from brdfkit.parallel import one_thread_per_worker; "
-            "one_thread_per_worker(); print(numba.get_num_threads())")
+def test_a_fresh_worker_takes_its_share_of_the_cores():
+    cores = os.cpu_count()
+    assert parallel.threads_per_worker(1) == cores  # alone: every core
+    assert parallel.threads_per_worker(cores) == 1
+    assert parallel.threads_per_worker(10 * cores) == 1
+    share = ("from brdfkit.parallel import share_cores; share_cores({}); "
+             "import numba; print(numba.get_num_threads())")
+    assert _threads_after(share.format(cores)) == 1
+    assert _threads_after(share.format(1)) == min(cores, numba.config.NUMBA_DEFAULT_NUM_THREADS)
+    assert _threads_after(share.format("")) == 1  # pool size unknown (a Dask worker)
+    # where numba already runs (threads of the caller's own process) its setting stays
+    late = ("import numba; from brdfkit.parallel import share_cores; "
+            "share_cores(); print(numba.get_num_threads())")
     assert _threads_after(late) == numba.config.NUMBA_DEFAULT_NUM_THREADS
 
 

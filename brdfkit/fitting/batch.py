@@ -36,7 +36,7 @@ from pathlib import Path
 from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write
 from brdfkit.fitting.cache import FitCache, table_hash
-from brdfkit.parallel import one_thread_per_worker
+from brdfkit.parallel import share_cores
 
 DB_NAME = "results.sqlite"
 COLUMNS = ("table_path", "model", "loss", "status", "loss_value", "rmse", "nfev", "time_s",
@@ -50,8 +50,9 @@ SCHEMA = """CREATE TABLE IF NOT EXISTS fits (
 def fit_pair(table_path: str, spec: str, options: dict) -> dict:
     """Fit one pair (runs in a worker): {"fit": FitResult dict} or {"error": message}.
 
-    A worker process uses one thread for the compiled kernels (brdfkit.parallel)."""
-    one_thread_per_worker()
+    A worker process takes its share of the cores for the compiled kernels (one thread
+    where the pool's size is not known: brdfkit.parallel.share_cores)."""
+    share_cores()
     from brdfkit.fitting.driver import fit
     from brdfkit.measured.formats import read_table
     from brdfkit.models.registry import make_model
@@ -142,8 +143,9 @@ def _execute(pending, options, workers, scheduler, progress):
         if scheduler is not None:
             yield from _dask(pending, options, scheduler, bar)
             return
-        with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1,
-                                 mp_context=get_context("spawn")) as pool:
+        size = workers or os.cpu_count() or 1
+        with ProcessPoolExecutor(max_workers=size, mp_context=get_context("spawn"),
+                                 initializer=share_cores, initargs=(size,)) as pool:
             futures = {pool.submit(fit_pair, t, s, options): (t, s) for t, s in pending}
             try:
                 for fut in as_completed(futures):

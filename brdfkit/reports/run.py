@@ -42,7 +42,7 @@ from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write
 from brdfkit.fitting.cache import FitCache, table_hash
 from brdfkit.measured import FORMATS, read_table
-from brdfkit.parallel import one_thread_per_worker
+from brdfkit.parallel import share_cores
 from brdfkit.reports import figures as fig
 from brdfkit.reports.compare import (
     DEFAULT_MODELS,
@@ -283,7 +283,7 @@ def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), s
 def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
            progress: bool = True, report_args=None) -> dict:
     """Make every (table, spec, loss) fit and its checks on ``workers`` processes ("spawn",
-    one kernel thread each: :func:`brdfkit.parallel.one_thread_per_worker`), each into
+    one kernel thread each: :func:`brdfkit.parallel.share_cores`), each into
     its table's fit store (``DIR/fits/``), where :func:`report_table` then finds them;
     a fit that fails is left to the report, which records the error. With
     ``report_args`` (:func:`report_table`'s arguments after ``out``), each table's report
@@ -298,7 +298,7 @@ def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
     reports = {}
     bar = _progress_bar() if progress else nullcontext(None)
     with bar as p, ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                                       initializer=one_thread_per_worker) as pool:
+                                       initializer=share_cores, initargs=(workers,)) as pool:
         total = len(fits) + (len(tables) if report_args is not None else 0)
         task = p.add_task(f"fitting on {workers} processes", total=total) if p else None
         running = {}
