@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import math
 import os
 import sys
 import types
@@ -62,8 +63,9 @@ def jit_by_size(func, fastmath=frozenset(), rows=1, cache_name=None):
     """``func`` compiled twice by numba (parallel, and serial with prange as range), both
     cached on disk; the returned callable picks one by the length of its first argument
     divided by ``rows`` (its entries per row: 3 for a flat (3N,) direction array), the
-    parallel copy from :data:`PARALLEL_ROWS` rows. The serial copy gets its own name so
-    the two cache entries stay apart (the callable keeps them as ``.serial`` and
+    parallel copy from :data:`PARALLEL_ROWS` rows, and never in a process whose numba has
+    one thread (each copy compiles at its first call, seconds each). The serial copy gets
+    its own name so the two cache entries stay apart (the callable keeps them as ``.serial`` and
     ``.parallel``). ``fastmath``: a subset of :data:`FAST_MATH`. ``cache_name``: the name
     the cache files carry (default the function's qualified name)."""
     numba = _numba()
@@ -82,9 +84,11 @@ def jit_by_size(func, fastmath=frozenset(), rows=1, cache_name=None):
              "fastmath": set(fastmath)}
     small = numba.njit(**flags)(named("_serial"))
     large = numba.njit(parallel=True, **flags)(named(""))
+    # a process of one thread (a pool's worker) never runs, nor compiles, the parallel copy
+    threshold = PARALLEL_ROWS * rows if numba.config.NUMBA_NUM_THREADS > 1 else math.inf
 
     def call(*args):
-        return (large if args[0].shape[0] >= PARALLEL_ROWS * rows else small)(*args)
+        return (large if args[0].shape[0] >= threshold else small)(*args)
 
     call.serial, call.parallel = small, large
     return call

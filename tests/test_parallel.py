@@ -4,14 +4,14 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 pytest.importorskip("numba")
 import numba  # noqa: E402
 
 from brdfkit import parallel  # noqa: E402
-from brdfkit.parallel import FAST_MATH, PARALLEL_ROWS, THREAD_ENVIRONMENT, jit_by_size  # noqa: E402
+from brdfkit.models import REGISTRY  # noqa: E402
+from brdfkit.parallel import FAST_MATH, THREAD_ENVIRONMENT, jit_by_size  # noqa: E402
 
 
 def _total(w):
@@ -21,14 +21,26 @@ def _total(w):
     return s
 
 
-def test_small_work_runs_the_serial_copy_large_work_the_parallel_one():
-    kernel = jit_by_size(_total, rows=3)
-    below = np.ones(3 * (PARALLEL_ROWS - 1))
-    assert kernel(below) == below.size
-    assert kernel.serial.signatures and not kernel.parallel.signatures
-    at = np.ones(3 * PARALLEL_ROWS)
-    assert kernel(at) == at.size
-    assert kernel.parallel.signatures
+SIZES = """
+import numpy as np
+from brdfkit.parallel import PARALLEL_ROWS, jit_by_size
+from tests.test_parallel import _total
+kernel = jit_by_size(_total, rows=3)
+below, at = np.ones(3 * (PARALLEL_ROWS - 1)), np.ones(3 * PARALLEL_ROWS)
+print(kernel(below) == below.size, len(kernel.serial.signatures),
+      len(kernel.parallel.signatures), kernel(at) == at.size,
+      len(kernel.parallel.signatures))
+"""
+
+
+@pytest.mark.parametrize("threads, want", [("2", "True 1 0 True 1"),
+                                           ("1", "True 1 0 True 0")])
+def test_small_work_runs_the_serial_copy_large_work_the_parallel_one(threads, want):
+    """From PARALLEL_ROWS rows the parallel copy, unless numba has one thread."""
+    env = {**os.environ, "NUMBA_NUM_THREADS": threads}
+    out = subprocess.run([sys.executable, "-c", SIZES], env=env, capture_output=True,
+                         text=True, check=True).stdout
+    assert out.split() == want.split()
 
 
 def test_fast_math_flags_beyond_the_set_are_refused():
@@ -129,3 +141,36 @@ def test_waiting_threads_sleep_unless_the_user_said_otherwise():
     env["OMP_WAIT_POLICY"] = "ACTIVE"
     assert subprocess.run(run, env=env, capture_output=True, text=True,
                           check=True).stdout.strip() == "ACTIVE"
+
+
+PARALLEL_MODELS = """
+import sys
+import numpy as np
+from brdfkit import make_model
+from brdfkit.parallel import PARALLEL_ROWS
+rng = np.random.default_rng(3)
+v = rng.normal(size=(2, PARALLEL_ROWS + 5, 3))
+wi, wo = v / np.linalg.norm(v, axis=-1, keepdims=True)
+worst = 0.0
+for name in sys.argv[1:]:
+    model = make_model(name)
+    whole = model.eval(wi, wo)  # the parallel copy
+    parts = np.concatenate([model.eval(wi[:9], wo[:9]), model.eval(wi[9:], wo[9:])])
+    worst = max(worst, float(np.max(np.abs(whole - parts) / np.maximum(np.abs(parts), 1e-300))))
+print(worst)
+"""
+
+
+SAMPLE = ("ggx", "lafortune", "disney")
+
+
+@pytest.mark.parametrize("names", [
+    SAMPLE, pytest.param(tuple(sorted(set(REGISTRY) - set(SAMPLE))), marks=pytest.mark.heavy)])
+def test_model_kernels_give_the_same_values_on_two_threads(names):
+    """Each model's parallel copy (two threads, from PARALLEL_ROWS pairs) against its
+    serial copy on the same pairs (in two calls below the threshold): CI runs a sample,
+    ``-m heavy`` every model."""
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    out = subprocess.run([sys.executable, "-c", PARALLEL_MODELS, *names], env=env,
+                         capture_output=True, text=True, check=True).stdout
+    assert float(out) <= 1e-12
