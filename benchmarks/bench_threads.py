@@ -5,7 +5,8 @@
 ``ggx`` eval of 10^6 pairs (RGB, float32 and float64 directions) in four settings, each
 in its own process (numba reads its thread settings once):
 
-- ``1 thread``: ``NUMBA_NUM_THREADS=1``, the reference;
+- ``1 thread``: ``NUMBA_NUM_THREADS=1``, the reference (it runs the kernels' serial
+  copies, :mod:`brdfkit.parallel`);
 - ``2 threads, spinning``: ``OMP_WAIT_POLICY=ACTIVE``, OpenMP's spin-wait (what
   brdfkit ran before its thread policy set the wait policy);
 - ``2 threads, sleeping``: brdfkit's policy (:data:`brdfkit.parallel.THREAD_ENVIRONMENT`);
@@ -59,7 +60,10 @@ for precision in ("float32", "float64"):
         times.append(time.perf_counter() - start)
     out[precision] = times
 import numba
-out["layer"] = numba.threading_layer()
+try:
+    out["layer"] = numba.threading_layer()
+except ValueError:  # one thread: the serial copies ran, no thread pool started
+    out["layer"] = "none"
 print(json.dumps(out))
 """
 
