@@ -6,7 +6,6 @@ import functools
 
 import numpy as np
 
-from brdfkit.geometry.vectors import dot, half_vector
 from brdfkit.models import fast_math, pieces
 from brdfkit.models.base import BRDFModel
 from brdfkit.models.fast_math import UNDERFLOW, fast_exp, fast_log
@@ -16,7 +15,8 @@ from brdfkit.models.registry import make_model, register
 from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.params import ParameterSpec
 from brdfkit.spectral.bands import Bands
-from brdfkit.terms.fresnel import schlick, schlick_reflectance
+from brdfkit.terms.fresnel import schlick_reflectance
+from brdfkit.terms.namespace import NUMPY, components, half_vector, on
 
 
 def _ngan_ashikhmin_shirley(a, b, p, bbm_literal):
@@ -90,8 +90,31 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     )
 
     def _eval(self, wi, wo, bands, p):
-        """ρ_s + ρ_d, the reference form of :meth:`_eval_compiled`."""
-        return self._specular(wi, wo, p) + self._diffuse(wi, wo, p)
+        """ρ_s + ρ_d, the reference form of :meth:`_eval_compiled`: the pair formula on
+        numpy arrays."""
+        return self._pair(NUMPY, components(wi), components(wo), p)
+
+    def pair_formula(self):
+        return self._pair
+
+    @staticmethod
+    def _pair(ns, wi, wo, p):
+        """ρ_s + ρ_d (class doc) in the array namespace ``ns`` (:mod:`brdfkit.terms.namespace`)."""
+        real, nu, nv = ns.real, p["nu"], p["nv"]
+        h, kh = half_vector(ns, wi, wo)
+        sx, sy = h[0] * h[0], h[1] * h[1]
+        sin2 = sx + sy
+        e = ns.where(sin2 > real(0), (real(nu) * sx + real(nv) * sy)
+                     / ns.where(sin2 > real(0), sin2, real(1)), real(0))
+        lobe = real(np.sqrt((nu + 1) * (nv + 1)) / (8 * np.pi)) * ns.power(
+            ns.maximum(h[2], real(0)), e) / (kh * ns.maximum(wi[2], wo[2]))
+        f = on(schlick_reflectance, ns)(ns.minimum(ns.maximum(kh, real(0)), real(1)),
+                                        p["rs"], real)
+        mi, mo = real(1) - wi[2] * real(0.5), real(1) - wo[2] * real(0.5)
+        mi2, mo2 = mi * mi, mo * mo
+        a = (real(1) - mi2 * mi2 * mi) * (real(1) - mo2 * mo2 * mo)
+        d = real(28 / (23 * np.pi)) * p["rd"] * (real(1) - p["rs"])
+        return lobe * (p["ks"] * f) + d * a
 
     def _eval_compiled(self, wi, wo, bands, p):
         real, nb, nu, nv = wi.dtype.type, len(bands), p["nu"], p["nv"]
@@ -111,18 +134,6 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
         """The paper's half-vector density p_h(h) (per solid angle of h)."""
         nh = np.maximum(h[..., 2], 0.0)
         return np.sqrt((nu + 1) * (nv + 1)) / (2 * np.pi) * nh ** self._exponent(h, nu, nv)
-
-    def _specular(self, wi, wo, p):
-        h = half_vector(wi, wo)
-        kh = dot(wi, h)
-        lobe = self._lobe_pdf_h(h, p["nu"], p["nv"]) / (
-            4 * kh * np.maximum(wi[..., 2], wo[..., 2]))
-        return lobe[..., None] * (p["ks"] * schlick(kh, p["rs"]))
-
-    @staticmethod
-    def _diffuse(wi, wo, p):
-        a = (1 - (1 - wi[..., 2] / 2) ** 5) * (1 - (1 - wo[..., 2] / 2) ** 5)
-        return (28 / (23 * np.pi)) * p["rd"] * (1 - p["rs"]) * a[..., None]
 
     # sampling (HalfVectorSampling: the paper's h density mixed with cosine sampling) ------
     def _weights(self):

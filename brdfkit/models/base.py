@@ -153,6 +153,17 @@ class BRDFModel:
         reads a spectral parameter differently, e.g. a material name as n + ik, overrides)."""
         return resolve_values(raw, bands)
 
+    def resolved(self, bands: Bands | str = "rgb") -> dict:
+        """The current parameter values as ``_eval`` (and :meth:`pair_formula`) get them,
+        spectral ones on ``bands``."""
+        return self._resolve(dict(self.params.items()), Bands.parse(bands))
+
+    def pair_formula(self):
+        """``f(ns, wi, wo, p)``: this model's f written against an array namespace
+        (:mod:`brdfkit.terms.namespace`), for ``p`` = :meth:`resolved`, or None where the
+        model has none (Mitsuba then calls :meth:`eval` through numpy)."""
+        return None
+
     # sampling ---------------------------------------------------------------
     def sample(self, wo, u):
         """(wi, pdf) for uniform numbers ``u`` (..., 2): cosine-weighted unless a
@@ -389,6 +400,21 @@ class Sum(BRDFModel):
                                 wi.dtype)
             f = g if f is None else np.add(f, g, out=f if f.shape == g.shape else None)
         return f
+
+    def pair_formula(self):
+        """The sum of the components' pair formulas, where every component has one."""
+        forms = [c.pair_formula() for c in self.components]
+        if any(f is None for f in forms):
+            return None
+
+        def summed(ns, wi, wo, p):
+            parts = self.split(p)
+            f = forms[0](ns, wi, wo, parts[0])
+            for form, part in zip(forms[1:], parts[1:], strict=True):
+                f = f + form(ns, wi, wo, part)
+            return f
+
+        return summed
 
     def _summed(self, method: str, wi, wo, bands, p):
         parts = self.split(p)

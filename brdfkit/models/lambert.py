@@ -46,6 +46,9 @@ class Lambert(BRDFModel):
         shape = np.broadcast_shapes(wi.shape[:-1], wo.shape[:-1])
         return np.broadcast_to(p["albedo"] / np.pi, (*shape, len(bands)))
 
+    def pair_formula(self):
+        return _albedo_over_pi
+
     def _eval_compiled(self, wi, wo, bands, p):
         nb = len(bands)
         return run_pairs(_kernel(), wi, wo, nb, band_factor(p["albedo"] / np.pi, nb,
@@ -53,6 +56,11 @@ class Lambert(BRDFModel):
 
     def export_pieces(self):
         return [pieces.diffuse(self._rgb_values()["albedo"], True, "exact")]
+
+
+def _albedo_over_pi(ns, wi, wo, p):
+    """albedo/π in any array namespace (:meth:`BRDFModel.pair_formula`)."""
+    return p["albedo"] * ns.real(1 / np.pi) + ns.real(0) * wi[2]
 
 
 # the compiled kernel (brdfkit.parallel.compile_kernels; see brdfkit.models.kernels) -------

@@ -19,10 +19,18 @@ from brdfkit.models.registry import make_model, register
 from brdfkit.params import ParameterSpec
 from brdfkit.spectral.optical import complex_ior_on
 from brdfkit.spectral.quantity import Spectrum
-from brdfkit.terms import distribution, fresnel, masking
+from brdfkit.terms import distribution, fresnel, masking, namespace
 from brdfkit.terms import multiple_scattering as ms
 from brdfkit.terms.distribution import DISTRIBUTIONS
-from brdfkit.terms.fresnel import conductor_index, dielectric_index
+from brdfkit.terms.fresnel import (
+    conductor_index,
+    conductor_reflectance,
+    dielectric_index,
+    dielectric_rs_rp,
+    schlick_reflectance,
+)
+from brdfkit.terms.masking import smith_correlated_g, smith_g, v_cavity_g
+from brdfkit.terms.namespace import on
 
 FRESNEL = ("schlick", "dielectric", "conductor", "none")
 
@@ -174,6 +182,48 @@ class MicrofacetModel(BRDFModel):
             for b in range(f.shape[-1]):
                 f[..., b] += lobe * scale[b]
         return f
+
+    def pair_formula(self):
+        """ks F D G / (4 cos θi cos θo) from the elementwise term formulas read in the
+        namespace (:mod:`brdfkit.terms.namespace`); None with kulla-conty (its albedo table
+        is not an elementwise formula)."""
+        if (self.params.get("multiple_scattering", "none") == "kulla-conty"
+                or type(self)._eval is not MicrofacetModel._eval):
+            return None
+        return self._pair
+
+    def _pair(self, ns, wi, wo, p):
+        """The pair formula (:meth:`pair_formula`), as the fused kernel composes the terms."""
+        real = ns.real
+        d = self._distribution(p)
+        _, g_name, f_name, _ = self._config(p)
+        h, cos_d = namespace.half_vector(ns, wi, wo)
+        c0, c1 = d.constants()
+        lobe = on(type(d).d_formula, ns)(*h, real(c0), real(c1), real) / (
+            real(4) * wi[2] * wo[2])
+        if g_name == "v-cavity":
+            lobe = lobe * on(v_cavity_g, ns)(h[2], cos_d, wi[2], wo[2], real)
+        else:
+            lam = on(d.lambda_formula, ns)
+            au, av = real(d.alpha_u), real(d.alpha_v)
+            t_i, t_o = ((au * w[0] / w[2]) ** 2 + (av * w[1] / w[2]) ** 2 for w in (wi, wo))
+            g = smith_g if g_name == "smith" else smith_correlated_g
+            lobe = lobe * on(g, ns)(lam(t_i, real), lam(t_o, real), real)
+        lobe = ns.where(cos_d > real(0), lobe, real(0))
+        a, b = {"schlick": ("f0", "k"), "dielectric": ("eta", "k"),  # checked by eval
+                "conductor": ("eta", "k")}.get(f_name, ("ks", "ks"))
+        a, b = p[a], p[b]
+        c = ns.maximum(cos_d, real(0))
+        if f_name == "schlick":
+            f = on(schlick_reflectance, ns)(c, a, real)
+        elif f_name == "dielectric":
+            rs, rp = on(dielectric_rs_rp, ns)(c, a, real)
+            f = real(0.5) * (rs + rp)
+        elif f_name == "conductor":
+            f = on(conductor_reflectance, ns)(c, a, b, real)
+        else:
+            f = real(1)
+        return p["ks"] * f * lobe
 
     def _multiple_scattering(self, wi, wo, p):
         """(f_ms (...,), ks F_ms (nb,)) of Kulla & Conty 2017 (the class doc), whose product
