@@ -272,8 +272,26 @@ def build_parser() -> argparse.ArgumentParser:
                                              "BRDF's albedo at normal incidence)")
     p.add_argument("--attenuation", default="none", metavar="none|inverse-square|C1,C2,C3",
                    help="point-light attenuation (default none)")
-    p.add_argument("--illumination", choices=("local", "direct", "global"), default="local",
-                   help="local: lights only; direct: with shadows; global: path tracing")
+    p.add_argument("--illumination", default=None, metavar="local|direct|global[,...]",
+                   help="local: the lighting equation, no shadows; direct: with shadow rays; "
+                        "global: Mitsuba 3's path tracer; several (comma-separated) render "
+                        "side by side, e.g. local,direct,global (default local on spheres, "
+                        "global on cornell or a FILE)")
+    p.add_argument("--scene", default="spheres", metavar="spheres|cornell|FILE",
+                   help="spheres (default): the SOURCEs on spheres seen from above; cornell: "
+                        "the Cornell box with the SOURCE and a glass sphere (Mitsuba); FILE: "
+                        "a .toml/.json scene (brdfkit/render/mitsuba/scene_file.py, Mitsuba)")
+    p.add_argument("--fog", metavar="SIGMA_T[:ALBEDO[:G]]",
+                   help="a homogeneous medium (Henyey-Greenstein phase) in global illumination")
+    p.add_argument("--shading", default=None, metavar="flat|gouraud|phong",
+                   help="how a --mesh is shaded: the face normal, lighting at the vertices "
+                        "interpolated, or the normal interpolated (default: per pixel)")
+    p.add_argument("--mesh", type=Path, metavar="FILE.obj|.ply",
+                   help="render the SOURCE on this triangle mesh (local and direct)")
+    p.add_argument("--clamp", type=float, metavar="L",
+                   help="clip every pixel channel to [0, L] (recorded in the image metadata)")
+    p.add_argument("--mitsuba-scene", type=Path, metavar="OUT.xml",
+                   help="also write the Mitsuba 3 scene file of the (last) render")
     _add_bands(p)
     p.add_argument("--size", type=_positive_int, default=256, metavar="N",
                    help="image height in pixels (default 256)")
@@ -411,23 +429,19 @@ def cmd_info(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from brdfkit.render import render
-    from brdfkit.render.image import check_output
+    from brdfkit.render import render_modes
 
-    check_output(args.out)
     params = parse_params(args.param)
-    brdfs = [load_source(s, params) for s in args.sources]
-    ground = {"auto": None, "yes": True, "no": False}[args.ground]
-    result = render(brdfs if len(brdfs) > 1 else brdfs[0], lights=args.light,
-                    ambient=args.ambient, ka=args.ka, attenuation=args.attenuation,
-                    illumination=args.illumination, bands=args.bands, size=args.size,
-                    spp=args.spp, seed=args.seed, env=args.env, ground=ground,
-                    max_bounces=args.max_bounces)
-    result.save(args.out)
+    result = render_modes(
+        args.sources, params, modes=args.illumination, scene=args.scene, out=args.out,
+        mitsuba_scene=args.mitsuba_scene, lights=args.light, ambient=args.ambient, ka=args.ka,
+        attenuation=args.attenuation, bands=args.bands, size=args.size, spp=args.spp,
+        seed=args.seed, env=args.env, ground={"auto": None, "yes": True, "no": False}[args.ground],
+        max_bounces=args.max_bounces, mesh=args.mesh, fog=args.fog,
+        **({"shading": args.shading} if args.shading else {}),
+        clamp=args.clamp)
     if args.json:
-        print(json.dumps({"out": str(args.out), "shape": list(result.values.shape),
-                          "bands": result.bands.to_json(), "illumination": result.mode,
-                          "spp": result.spp, "seed": result.seed}))
+        print(json.dumps(result, default=str))
     else:
         print(args.out)
     return 0

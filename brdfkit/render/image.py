@@ -12,6 +12,8 @@ file is written to a temporary sibling and renamed (``atomic_write``).
 
 from __future__ import annotations
 
+import io
+import json
 import tempfile
 from pathlib import Path
 
@@ -44,29 +46,39 @@ def check_output(path) -> Path:
     return path
 
 
-def write_image(path, values, bands: Bands) -> Path:
-    """Write H × W × bands linear values to ``path`` (format by extension)."""
+def write_image(path, values, bands: Bands, metadata: dict | None = None) -> Path:
+    """Write H × W × bands linear values to ``path`` (format by extension); ``metadata``
+    (what made the image: engine, clamp, …) goes into a PNG text chunk ``brdfkit`` or an
+    EXR header attribute ``brdfkit`` as JSON (a .npy file has no metadata)."""
     path = check_output(path)
     suffix = path.suffix.lower()
+    text = json.dumps(metadata, default=str) if metadata else None
     if suffix == ".npy":
         with atomic_write(path) as f:
             np.save(f, np.asarray(values, dtype=np.float64))
         return path
     if suffix == ".png":
-        import imageio.v3 as iio
+        from PIL import Image, PngImagePlugin
 
-        data = iio.imwrite("<bytes>", display_srgb(values, bands), extension=".png")
+        info = PngImagePlugin.PngInfo()
+        if text:
+            info.add_text("brdfkit", text)
+        buffer = io.BytesIO()
+        Image.fromarray(display_srgb(values, bands)).save(buffer, "PNG", pnginfo=info)
+        data = buffer.getvalue()
     else:
-        data = _exr_bytes(linear_srgb(values, bands).astype(np.float32))
+        data = _exr_bytes(linear_srgb(values, bands).astype(np.float32), text)
     with atomic_write(path) as f:
         f.write(data)
     return path
 
 
-def _exr_bytes(rgb: np.ndarray) -> bytes:
+def _exr_bytes(rgb: np.ndarray, text: str | None = None) -> bytes:
     import OpenEXR
 
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    if text:
+        header["brdfkit"] = text
     with tempfile.TemporaryDirectory() as tmp:
         name = str(Path(tmp) / "image.exr")
         with OpenEXR.File(header, {"RGB": np.ascontiguousarray(rgb)}) as f:

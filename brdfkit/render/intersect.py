@@ -4,6 +4,11 @@ Rays are origins ``o`` and unit directions ``d``, (n, 3) each; a hit is the
 smallest ``t`` in (tmin, tmax) with o + t d on the surface, ``inf`` for none.
 Sphere |p − c|² = r²: t = −b ± √(b² − c') with b = (o − c)·d, c' = |o − c|² − r².
 Plane n·p = h: t = (h − n·o) / (n·d).
+Triangle (V0, V1, V2), one per ray: o + t d = (1 − u − v) V0 + u V1 + v V2 solved by
+Cramer's rule (Möller & Trumbore 1997, "Fast, Minimum Storage Ray-Triangle
+Intersection", J. Graphics Tools 2(1)): with e1 = V1 − V0, e2 = V2 − V0,
+s = o − V0, P = d × e2, Q = s × e1 and det = e1·P: u = s·P/det, v = d·Q/det,
+t = e2·Q/det.
 """
 
 from __future__ import annotations
@@ -39,3 +44,15 @@ def ray_plane(o, d, normal, offset, tmin=0.0):
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (offset - dot(o, normal)) / nd
     return np.where((t > tmin) & np.isfinite(t), t, np.inf)
+
+
+def ray_triangles(o, d, v0, v1, v2):
+    """(t, u, v) (n,) each of each ray on the plane of its own triangle (module doc); the
+    hit lies inside the triangle where u, v ≥ 0 and u + v ≤ 1; not finite where the ray is
+    parallel to the plane."""
+    e1, e2, s = v1 - v0, v2 - v0, o - v0
+    pvec, qvec = np.cross(d, e2), np.cross(s, e1)
+    det = dot(e1, pvec)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+    return dot(e2, qvec) * inv, dot(s, pvec) * inv, dot(d, qvec) * inv

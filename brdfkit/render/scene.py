@@ -8,7 +8,8 @@ Surfaces
     poles (n = ±z, where ∂p/∂φ = 0) t = +x. In the default view the north
     pole faces the camera, so an anisotropic lobe's tangent circles the image
     centre. ``Plane(height, brdf)``: the ground z = height, normal +z,
-    tangent +x.
+    tangent +x. ``Mesh`` (:mod:`brdfkit.render.mesh`): triangles with a normal
+    at each vertex, shaded flat, Gouraud or Phong.
 
 Lights (the ``--light`` syntax)
     ``point:X,Y,Z:I`` at the point (X, Y, Z); ``dir:X,Y,Z:I`` from the
@@ -30,6 +31,7 @@ Attenuation (point lights only; a directional light has no distance)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -44,8 +46,18 @@ from brdfkit.spectral.colorimetry import (
 )
 from brdfkit.spectral.quantity import PROJECTION_BANDS, as_spectrum
 
+if TYPE_CHECKING:
+    from brdfkit.render.mesh import Mesh
+
 Z = np.array([0.0, 0.0, 1.0])
 X = np.array([1.0, 0.0, 0.0])
+
+
+def longitude_tangent(n: np.ndarray) -> np.ndarray:
+    """The longitude tangent ẑ × n, normalized; +x where n = ±z (module doc)."""
+    t = np.cross(Z, n)
+    length = np.linalg.norm(t, axis=-1, keepdims=True)
+    return np.where(length > 1e-12, t / np.where(length > 0, length, 1.0), X)
 
 
 @dataclass(frozen=True)
@@ -56,9 +68,7 @@ class Sphere:
 
     def tangent(self, n: np.ndarray) -> np.ndarray:
         """The longitude tangent ẑ × n, normalized; +x at the poles (module doc)."""
-        t = np.cross(Z, n)
-        length = np.linalg.norm(t, axis=-1, keepdims=True)
-        return np.where(length > 1e-12, t / np.where(length > 0, length, 1.0), X)
+        return longitude_tangent(n)
 
 
 @dataclass(frozen=True)
@@ -110,7 +120,7 @@ class Attenuation:
 
 @dataclass
 class Scene:
-    """Spheres, an optional ground plane, lights, ambient light, an environment."""
+    """Spheres, an optional ground plane, lights, ambient light, an environment, meshes."""
 
     spheres: list[Sphere]
     lights: list[Light] = field(default_factory=list)
@@ -118,16 +128,33 @@ class Scene:
     ambient: object = 0.0
     attenuation: Attenuation = field(default_factory=Attenuation)
     environment: object = None
+    meshes: list[Mesh] = field(default_factory=list)
 
     @property
     def brdfs(self) -> list:
-        """The BRDF of each object: the spheres, then the ground."""
-        return [s.brdf for s in self.spheres] + ([self.ground.brdf] if self.ground else [])
+        """The BRDF of each object: the spheres, the ground, then the meshes."""
+        return ([s.brdf for s in self.spheres] + ([self.ground.brdf] if self.ground else [])
+                + [m.brdf for m in self.meshes])
+
+    @property
+    def first_mesh(self) -> int:
+        """The object index of the first mesh (the objects of :attr:`brdfs`)."""
+        return len(self.spheres) + (self.ground is not None)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The corners (x, y, z) of the box around the spheres and meshes."""
+        c = np.array([s.center for s in self.spheres], float).reshape(-1, 3)
+        r = np.array([s.radius for s in self.spheres], float)[:, None]
+        lo = np.concatenate([c - r] + [m.vertices for m in self.meshes])
+        hi = np.concatenate([c + r] + [m.vertices for m in self.meshes])
+        if not len(lo):
+            raise BRDFKitError("the scene holds no sphere and no mesh")
+        return lo.min(0), hi.max(0)
 
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
-        c = np.array([s.center for s in self.spheres], float)
-        r = np.array([s.radius for s in self.spheres], float)[:, None]
-        return (c - r)[:, :2].min(0), (c + r)[:, :2].max(0)
+        """The corners (x, y) of the box the camera frames (:meth:`bounds` seen from above)."""
+        lo, hi = self.bounds()
+        return lo[:2], hi[:2]
 
 
 def parse_light(text) -> Light:

@@ -1,5 +1,5 @@
 """Monte Carlo modes against closed forms: the white furnace, the sky view factor of
-direct lighting, and direct = the first bounce of global (issue 6)."""
+direct lighting, and brdfkit's direct = the first bounce of Mitsuba's global (issues 6, 16)."""
 
 import numpy as np
 
@@ -12,7 +12,6 @@ from brdfkit.render import (
     UniformEnvironment,
     render,
     render_scene,
-    sky,
 )
 
 
@@ -66,7 +65,7 @@ def test_direct_sky_view_factor():
 
 def test_direct_is_first_bounce_of_global():
     brdfs = [white(0.8), make_model("phong", {"kd": 0.2, "ks": 0.5, "n": 30}), white(0.4)]
-    common = dict(lights=["point:-3,3,4:20"], attenuation="inverse-square", env=sky(16),
+    common = dict(lights=["point:-3,3,4:20"], attenuation="inverse-square", env=0.3,
                   size=16, spp=8)
     direct = render(brdfs, illumination="direct", seed=1, **common).values
     first = render(brdfs, illumination="global", max_bounces=1, seed=2, **common).values

@@ -22,7 +22,7 @@ from brdfkit.render.environment import read_image
 
 
 def test_deterministic_for_a_seed():
-    args = dict(lights=["point:2,2,3:8"], env="sky", illumination="global", size=12, spp=4)
+    args = dict(lights=["point:2,2,3:8"], env="sky", illumination="direct", size=12, spp=4)
     m = make_model("phong")
     a, b = render(m, seed=7, **args).values, render(m, seed=7, **args).values
     np.testing.assert_array_equal(a, b)

@@ -1,0 +1,159 @@
+"""``brdfkit render``: one or several illumination modes of one scene, written as one
+image (side by side and labelled where there are several: the lecture's triptych), and
+the Mitsuba scene file of the render on request.
+
+Scenes: ``spheres`` (the SOURCEs on spheres seen from above: :func:`.renderer.render`;
+local and direct by brdfkit's lighting equation, global by Mitsuba on the same scene and
+camera), ``cornell`` and a scene FILE (Mitsuba only: ``direct`` is Mitsuba's direct
+integrator, ``global`` its path tracer; ``local``, the lecture's shadowless equation, is
+brdfkit's sphere renderer alone). In a triptych of the sphere scene the ground is present
+in every panel unless ``ground`` says otherwise, so the panels differ only by the light
+transport.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from brdfkit.errors import BRDFKitError
+from brdfkit.files import atomic_write
+from brdfkit.render.image import check_output, write_image
+from brdfkit.render.renderer import ILLUMINATIONS, render, scene_and_camera
+from brdfkit.render.triptych import write_panels
+from brdfkit.spectral.bands import Bands
+
+LABELS = {"local": "local: lighting equation, no shadows",
+          "direct": "direct: with shadow rays",
+          "global": "global: path traced (Mitsuba 3)"}
+
+
+def parse_modes(text) -> list[str]:
+    modes = [m.strip().lower() for m in str(text).split(",") if m.strip()]
+    bad = [m for m in modes if m not in ILLUMINATIONS]
+    if not modes or bad:
+        raise BRDFKitError(f"--illumination takes {', '.join(ILLUMINATIONS)} or a comma list of "
+                           f"them, got {text!r}")
+    return modes
+
+
+def render_modes(sources, params=None, *, modes=None, scene: str = "spheres", out,
+                 mitsuba_scene=None, ground=None, spp: int = 1, size: int = 256,
+                 **render_args) -> dict:
+    """Render ``sources`` (SOURCE texts) in each of ``modes`` and write ``out`` (module doc);
+    ``render_args`` are :func:`.renderer.render`'s; ``modes`` defaults to local on the
+    spheres and global elsewhere. Returns what was written."""
+    from brdfkit.sources import load_source
+
+    modes = parse_modes(modes or ("local" if scene == "spheres" else "global"))
+    out = check_output(out)
+    if mitsuba_scene is not None:
+        mitsuba_scene = Path(mitsuba_scene)
+        if mitsuba_scene.suffix.lower() != ".xml" or not mitsuba_scene.parent.is_dir():
+            raise BRDFKitError(f"{mitsuba_scene}: --mitsuba-scene takes an .xml path in an "
+                               f"existing directory")
+    params = dict(params or {})
+    brdfs = [load_source(s, params) for s in sources]
+    texts = {id(b): (s, params) for b, s in zip(brdfs, sources, strict=True)}
+    if scene == "spheres":
+        if len(modes) > 1 and ground is None:
+            ground = True
+        renders = [render(brdfs if len(brdfs) > 1 else brdfs[0], illumination=m, ground=ground,
+                          spp=spp, size=size, texts=texts, **render_args) for m in modes]
+        panels = [(LABELS[m], r) for m, r in zip(modes, renders, strict=True)]
+        xml = (lambda: _sphere_xml(brdfs, modes[-1], texts, ground, spp, size, render_args)) \
+            if mitsuba_scene else None
+    else:
+        panels, xml = _mitsuba_scene(brdfs, modes, scene, texts, spp, size, render_args,
+                                     bool(mitsuba_scene))
+    infos = [r.metadata() for _, r in panels]
+    if len(panels) == 1:
+        r = panels[0][1]
+        write_image(out, r.values, r.bands, metadata=infos[0])
+    else:
+        write_panels(out, [(label, r.rgb) for label, r in panels], Bands.rgb(),
+                     metadata={"panels": infos})
+    if xml is not None:
+        text = xml()
+        with atomic_write(mitsuba_scene) as f:
+            f.write(text.encode())
+    first = panels[0][1]
+    return {"out": str(out), "shape": list(first.values.shape), "illumination": modes,
+            "bands": first.bands.to_json(), "spp": first.spp, "seed": first.seed,
+            "renders": infos, "mitsuba_scene": str(mitsuba_scene) if mitsuba_scene else None}
+
+
+def _sphere_xml(brdfs, mode, texts, ground, spp, size, args) -> str:
+    from brdfkit.render.mitsuba import scenes, variant
+    from brdfkit.render.mitsuba.render import material_function
+    from brdfkit.render.mitsuba.xml import scene_xml
+
+    scene, camera = scene_and_camera(
+        brdfs if len(brdfs) > 1 else brdfs[0], lights=args.get("lights"),
+        ambient=args.get("ambient", 0.0), attenuation=args.get("attenuation", "none"),
+        illumination=mode, size=size, env=args.get("env"), ground=ground)
+    variant.use(not Bands.parse(args.get("bands", "rgb")).is_rgb)
+    medium = scenes.fog(args["fog"]) if args.get("fog") else None
+    d = scenes.sphere_scene(scene, camera, material_function(texts), mode=mode, spp=spp,
+                            max_bounces=args.get("max_bounces", 8), fog_medium=medium)
+    return scene_xml(d, note=f"brdfkit render, illumination {mode}; Mitsuba's integrator: "
+                             f"{d['integrator']['type']}")
+
+
+def _mitsuba_scene(brdfs, modes, scene, texts, spp, size, args, want_xml):
+    """Panels of the Cornell box or a scene file, rendered by Mitsuba, and the XML maker."""
+    from brdfkit.render.mitsuba import scenes
+    from brdfkit.render.mitsuba.render import material_function, render_dict
+    from brdfkit.render.mitsuba.xml import scene_xml
+    from brdfkit.render.renderer import Render
+
+    if "local" in modes:
+        raise BRDFKitError("local illumination (the lighting equation without shadows) is "
+                           "brdfkit's sphere renderer: use --scene spheres")
+    if len(brdfs) != 1 and scene == "cornell":
+        raise BRDFKitError("the Cornell box holds one SOURCE")
+    spectral = not Bands.parse(args.get("bands", "rgb")).is_rgb
+    medium = scenes.fog(args["fog"]) if args.get("fog") else None
+    built = {}
+
+    def build(mode):
+        def make():
+            material = material_function(texts)
+            if scene == "cornell":
+                d = scenes.cornell_scene(brdfs[0], material, size=size, spp=spp,
+                                         max_bounces=args.get("max_bounces", 8),
+                                         fog_medium=medium)
+            else:
+                d = _scene_file(scene, material, texts)
+                if medium is not None:
+                    raise BRDFKitError("--fog with a scene FILE: declare the medium in the file")
+            d["integrator"] = scenes.integrator(mode, args.get("max_bounces", 8),
+                                                medium is not None or "medium" in str(d))
+            built[mode] = d
+            return d
+        return make
+
+    panels = []
+    for mode in modes:
+        values, info = render_dict(build(mode), spectral=spectral, spp=spp,
+                                   seed=args.get("seed", 0), clamp=args.get("clamp"))
+        panels.append((LABELS[mode] if mode != "direct" else "direct: Mitsuba direct "
+                       "integrator", Render(values, Bands.rgb(), mode, int(spp),
+                                            int(args.get("seed", 0)), "", info)))
+    xml = (lambda: scene_xml(built[modes[-1]], note=f"brdfkit render --scene {scene}")) \
+        if want_xml else None
+    return panels, xml
+
+
+def _scene_file(path, material, texts):
+    from brdfkit.render.mitsuba.bsdf import bsdf
+    from brdfkit.render.mitsuba.scene_file import load_scene_file
+    from brdfkit.sources import load_source
+
+    def from_text(source: str, params: dict):
+        brdf = load_source(source, params)
+        return bsdf(brdf, source, params)
+
+    if not Path(path).is_file():
+        raise BRDFKitError(f"{path}: --scene is spheres, cornell or a scene file, and this "
+                           f"file does not exist")
+    return load_scene_file(path, from_text)

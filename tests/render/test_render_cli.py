@@ -1,0 +1,65 @@
+"""``brdfkit render`` through Mitsuba: the triptych, the scenes, the scene file, errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("mitsuba")
+
+
+def run(*args, cwd):
+    code = "import sys; from brdfkit.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, "render", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_triptych_and_scene_file(tmp_path):
+    r = run("lambert", "ggx", "--illumination", "local,direct,global", "--size", "24",
+            "--spp", "4", "--attenuation", "inverse-square", "--light", "point:2,2,4:30",
+            "--out", "t.png", "--mitsuba-scene", "t.xml", "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["illumination"] == ["local", "direct", "global"]
+    assert [x["engine"] for x in out["renders"]][:2] == ["brdfkit", "brdfkit"]
+    assert out["renders"][2]["engine"].startswith("Mitsuba")
+    assert all(x["non_finite_pixels"] == 0 for x in out["renders"])
+    from PIL import Image
+
+    assert "brdfkit" in Image.open(tmp_path / "t.png").info.get("Description", "")
+    xml = (tmp_path / "t.xml").read_text()
+    assert '<bsdf type="brdfkit"' in xml and '<integrator type="path"' in xml
+
+    from brdfkit.render.mitsuba import variant
+    from brdfkit.render.mitsuba.bsdf import plugin
+
+    mi = variant.use()
+    plugin(mi.variant())
+    scene = mi.load_file(str(tmp_path / "t.xml"))
+    assert len(scene.shapes()) == 3  # two spheres and the ground
+
+
+def test_cornell_with_fog_and_clamp(tmp_path):
+    r = run("ggx", "--scene", "cornell", "--size", "24", "--spp", "4", "--fog", "0.5:0.9:0.3",
+            "--clamp", "0.8", "--out", "c.exr", "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)["renders"][0]
+    assert info["integrator"] == "volpath" and info["clamp"] == 0.8
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--illumination", "glob"], "--illumination takes"),
+    (["--scene", "cornell", "--illumination", "local"], "local illumination"),
+    (["--scene", "nothing.toml"], "does not exist"),
+    (["--illumination", "global", "--fog", "-1"], "--fog is SIGMA_T"),
+    (["--fog", "0.5"], "participating medium"),
+    (["--illumination", "global", "--ambient", "0.2"], "ambient term"),
+    (["--illumination", "global", "--light", "point:1,1,3:4"], "inverse-square"),
+    (["--mitsuba-scene", "x.txt"], ".xml"),
+])
+def test_bad_input_is_one_line(tmp_path, args, message):
+    r = run("ggx", *args, "--size", "8", "--out", "o.png", cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "o.png").exists()
