@@ -46,8 +46,9 @@ def write_panels(path, panels: list[tuple[str, np.ndarray]], bands, metadata: di
     from brdfkit.render.image import linear_srgb
 
     h, w = panels[0][1].shape[:2]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels) * w / h, 3.6),
-                             squeeze=False, dpi=max(100, int(h / 3)))
+    panel = 2.4  # inches of image height
+    fig, axes = plt.subplots(1, len(panels), figsize=(panel * len(panels) * w / h, panel + 0.4),
+                             squeeze=False, dpi=max(100, int(h / panel)))
     for ax, (label, values) in zip(axes[0], panels, strict=True):
         ax.imshow(encode_srgb(np.clip(linear_srgb(values, bands), 0, 1)), interpolation="nearest")
         ax.set_title(label, fontsize=10)

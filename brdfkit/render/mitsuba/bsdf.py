@@ -37,6 +37,7 @@ import functools
 import json
 import math
 import types
+import weakref
 
 import numpy as np
 
@@ -59,10 +60,16 @@ def formula_of(brdf):
     return get() if callable(get) else None
 
 
+EVALUATED = weakref.WeakSet()
+"""The live evaluated brdfkit BSDFs: Dr.Jit's symbolic calls trace every live BSDF of the
+variant, not only a scene's, so while one of these exists no render may be symbolic."""
+
+
 def needs_evaluated_loops(bsdfs) -> bool:
     """Whether a scene holding these BSDFs must run with Dr.Jit's symbolic loops and calls
-    off (any evaluated brdfkit BSDF: numpy cannot be traced)."""
-    return any(getattr(b, "traced", True) is False for b in bsdfs)
+    off: any evaluated brdfkit BSDF, in it or alive anywhere (:data:`EVALUATED`), since
+    numpy cannot be traced."""
+    return any(getattr(b, "traced", True) is False for b in bsdfs) or len(EVALUATED) > 0
 
 
 def _real(x):
@@ -115,9 +122,21 @@ def plugin(variant: str):
             self.m_components = [flags]
             self.formula = formula_of(brdf)
             self.traced = self.formula is not None
-            if self.traced:
-                self.values = _band_values(model_of(brdf), spectral)
-                self.mixture = _mixture(model_of(brdf))
+
+        @property
+        def traced(self) -> bool:
+            """Whether f runs as a traced pair formula (else numpy, evaluated loops)."""
+            return self._traced
+
+        @traced.setter
+        def traced(self, value: bool):
+            self._traced = bool(value) and self.formula is not None
+            if self._traced:
+                self.values = _band_values(model_of(self.brdf), spectral)
+                self.mixture = _mixture(model_of(self.brdf))
+                EVALUATED.discard(self)
+            else:
+                EVALUATED.add(self)
 
         # f cos θ of the light direction ------------------------------------------------
         def _f(self, si, wi, active):

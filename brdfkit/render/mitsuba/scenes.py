@@ -66,13 +66,17 @@ def sphere_scene(scene, camera, material, *, mode: str = "global", spp: int = 16
                            "inverse-square with point lights in global illumination")
     T = mi.ScalarTransform4f
     h, w = camera.shape
-    hy = camera.half_height if camera.half_height is not None else camera.half_width * h / w
+    # Mitsuba's orthographic film spans x in [-1, 1] and y in [-h/w, h/w] before to_world
+    # (square pixels), so both scale by the half width
+    hx = camera.half_width
+    if camera.half_height is not None and not np.isclose(camera.half_height, hx * h / w):
+        raise BRDFKitError("Mitsuba's orthographic camera has square pixels: half_height "
+                           "must be half_width * height / width")
     cx, cy = camera.center
     out = {"type": "scene", "integrator": integrator(mode, max_bounces, fog_medium is not None),
            "sensor": {"type": "orthographic",
                       "to_world": T().look_at(origin=[cx, cy, camera.top], target=[cx, cy, 0],
-                                              up=[0, 1, 0]) @ T().scale([camera.half_width,
-                                                                         hy, 1]),
+                                              up=[0, 1, 0]) @ T().scale([hx, hx, 1]),
                       "film": {"type": "hdrfilm", "width": w, "height": h,
                                "rfilter": {"type": "box"}, "pixel_format": "rgb"},
                       "sampler": {"type": "independent", "sample_count": int(spp)}}}
