@@ -295,8 +295,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bands(p)
     p.add_argument("--size", type=_positive_int, default=256, metavar="N",
                    help="image height in pixels (default 256)")
-    p.add_argument("--spp", type=_positive_int, default=1, metavar="N",
-                   help="samples per pixel (default 1: pixel centres)")
+    p.add_argument("--spp", type=_positive_int, default=None, metavar="N",
+                   help="samples per pixel (default: 1, the pixel centres, in local and "
+                        "direct on spheres; 64 in global and on cornell; a scene file's own)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--env", metavar="FILE|sky|L",
                    help="environment: a lat-long image (.exr, .npy, ...), sky, or a radiance")

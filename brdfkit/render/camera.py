@@ -63,8 +63,10 @@ class OrthographicCamera:
     @classmethod
     def framing(cls, lo, hi, height: int, margin: float = 0.05, top: float = 10.0):
         """A camera whose view spans the box ``lo``–``hi`` (x, y) with a relative margin,
-        ``height`` pixels tall, with square pixels."""
+        ``height`` pixels tall, with square pixels (the width widened to a whole number of
+        them)."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         half = (hi - lo) / 2 * (1 + margin)
         width = max(1, int(round(height * half[0] / half[1])))
+        half[0] = half[1] * width / height  # square pixels after rounding the width
         return cls(width, height, tuple((lo + hi) / 2), float(half[0]), float(half[1]), top)

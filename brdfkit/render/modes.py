@@ -22,6 +22,9 @@ from brdfkit.render.renderer import ILLUMINATIONS, render, scene_and_camera
 from brdfkit.render.triptych import write_panels
 from brdfkit.spectral.bands import Bands
 
+DEFAULT_SPP = {"local": 1, "direct": 1, "global": 64}
+"""Samples per pixel where none are asked for: the pixel centres for the lighting equation
+under point and directional lights, 64 paths for the path tracer."""
 LABELS = {"local": "local: lighting equation, no shadows",
           "direct": "direct: with shadow rays",
           "global": "global: path traced (Mitsuba 3)"}
@@ -37,11 +40,12 @@ def parse_modes(text) -> list[str]:
 
 
 def render_modes(sources, params=None, *, modes=None, scene: str = "spheres", out,
-                 mitsuba_scene=None, ground=None, spp: int = 1, size: int = 256,
+                 mitsuba_scene=None, ground=None, spp: int | None = None, size: int = 256,
                  **render_args) -> dict:
     """Render ``sources`` (SOURCE texts) in each of ``modes`` and write ``out`` (module doc);
     ``render_args`` are :func:`.renderer.render`'s; ``modes`` defaults to local on the
-    spheres and global elsewhere. Returns what was written."""
+    spheres and global elsewhere; ``spp`` to :data:`DEFAULT_SPP` of each mode (a scene
+    file's own count). Returns what was written."""
     from brdfkit.sources import load_source
 
     modes = parse_modes(modes or ("local" if scene == "spheres" else "global"))
@@ -58,9 +62,11 @@ def render_modes(sources, params=None, *, modes=None, scene: str = "spheres", ou
         if len(modes) > 1 and ground is None:
             ground = True
         renders = [render(brdfs if len(brdfs) > 1 else brdfs[0], illumination=m, ground=ground,
-                          spp=spp, size=size, texts=texts, **render_args) for m in modes]
+                          spp=spp or DEFAULT_SPP[m], size=size, texts=texts, **render_args)
+                   for m in modes]
         panels = [(LABELS[m], r) for m, r in zip(modes, renders, strict=True)]
-        xml = (lambda: _sphere_xml(brdfs, modes[-1], texts, ground, spp, size, render_args)) \
+        xml = (lambda: _sphere_xml(brdfs, modes[-1], texts, ground,
+                                   spp or DEFAULT_SPP[modes[-1]], size, render_args)) \
             if mitsuba_scene else None
     else:
         panels, xml = _mitsuba_scene(brdfs, modes, scene, texts, spp, size, render_args,
@@ -119,7 +125,8 @@ def _mitsuba_scene(brdfs, modes, scene, texts, spp, size, args, want_xml):
         def make():
             material = material_function(texts)
             if scene == "cornell":
-                d = scenes.cornell_scene(brdfs[0], material, size=size, spp=spp,
+                d = scenes.cornell_scene(brdfs[0], material, size=size,
+                                         spp=spp or DEFAULT_SPP["global"],
                                          max_bounces=args.get("max_bounces", 8),
                                          fog_medium=medium)
             else:
@@ -134,10 +141,12 @@ def _mitsuba_scene(brdfs, modes, scene, texts, spp, size, args, want_xml):
 
     panels = []
     for mode in modes:
-        values, info = render_dict(build(mode), spectral=spectral, spp=spp,
+        values, info = render_dict(build(mode), spectral=spectral,
+                                   spp=spp or (DEFAULT_SPP["global"] if scene == "cornell"
+                                               else None),
                                    seed=args.get("seed", 0), clamp=args.get("clamp"))
         panels.append((LABELS[mode] if mode != "direct" else "direct: Mitsuba direct "
-                       "integrator", Render(values, Bands.rgb(), mode, int(spp),
+                       "integrator", Render(values, Bands.rgb(), mode, info.pop("spp"),
                                             int(args.get("seed", 0)), "", info)))
     xml = (lambda: scene_xml(built[modes[-1]], note=f"brdfkit render --scene {scene}")) \
         if want_xml else None

@@ -63,3 +63,28 @@ def test_bad_input_is_one_line(tmp_path, args, message):
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "o.png").exists()
+
+
+def test_scalar_variant_fallback(tmp_path):
+    """BRDFKIT_MITSUBA_VARIANT=scalar (what a machine without LLVM gets): a traced and an
+    evaluated brdfkit BSDF render, one ray at a time, to the llvm variant's mean within
+    Monte Carlo noise."""
+    import os
+
+    means = {}
+    for forced in ("scalar", "llvm"):
+        code = ("import sys, json; from brdfkit.render import render; "
+                "from brdfkit.models import make_model; "
+                "r = render([make_model('lambert+ggx'), make_model('ward')], "
+                "illumination='global', size=12, spp=16, seed=3); "
+                "print(json.dumps([r.info['variant'], r.values.mean().item()]))")
+        env = dict(os.environ, BRDFKIT_MITSUBA_VARIANT=forced)
+        run_ = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, timeout=300, cwd=tmp_path)
+        if forced == "llvm" and run_.returncode != 0:
+            pytest.skip("no LLVM for Mitsuba's llvm variants")
+        assert run_.returncode == 0, run_.stderr
+        variant, mean = json.loads(run_.stdout.strip().splitlines()[-1])
+        assert variant == {"scalar": "scalar_rgb", "llvm": "llvm_ad_rgb"}[forced]
+        means[forced] = mean
+    assert means["scalar"] == pytest.approx(means["llvm"], rel=0.05)

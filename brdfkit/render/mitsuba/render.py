@@ -56,10 +56,10 @@ def loop_flags(evaluated: bool):
             dr.set_flag(f, b)
 
 
-def render_dict(build, *, spectral: bool = False, spp: int = 16, seed: int = 0,
+def render_dict(build, *, spectral: bool = False, spp: int | None = 16, seed: int = 0,
                 clamp: float | None = None) -> tuple[np.ndarray, dict]:
     """(H × W × 3 linear sRGB, info) of the scene dictionary ``build()`` returns, called
-    once the variant is set (module doc)."""
+    once the variant is set (module doc); ``spp`` None takes the scene's sampler's."""
     mi = variant.use(spectral)
     import drjit as dr
 
@@ -72,7 +72,8 @@ def render_dict(build, *, spectral: bool = False, spp: int = 16, seed: int = 0,
             loaded = mi.load_dict(scene)
         except RuntimeError as e:
             raise BRDFKitError(f"Mitsuba refused the scene: {str(e).splitlines()[0]}") from None
-        image = mi.render(loaded, spp=int(spp), seed=int(seed))
+        spp = int(spp or loaded.sensors()[0].sampler().sample_count())
+        image = mi.render(loaded, spp=spp, seed=int(seed))
         dr.eval(image)
         values = np.array(image, dtype=np.float64)[..., :3]
     seconds = time.perf_counter() - start
@@ -84,7 +85,7 @@ def render_dict(build, *, spectral: bool = False, spp: int = 16, seed: int = 0,
     info = {"engine": f"Mitsuba {mi.__version__}", "variant": mi.variant(),
             "integrator": scene.get("integrator", {}).get("type"),
             "bsdfs": [b.to_string() for b in ours], "symbolic_loops": not evaluated,
-            "non_finite_pixels": int(bad.any(-1).sum()), "clamp": clamp,
+            "spp": spp, "non_finite_pixels": int(bad.any(-1).sum()), "clamp": clamp,
             "seconds": seconds}
     return values, info
 
