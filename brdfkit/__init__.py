@@ -2,17 +2,42 @@
 
 Evaluate analytic BRDFs over spectral samples, check their physical
 properties, fit them to measured tables, draw and render them.
+
+``import brdfkit`` is enough: the names below and the subpackages (``brdfkit.checks``,
+``brdfkit.fitting``, ``brdfkit.measured``, ``brdfkit.plots``, ``brdfkit.render``, …) load
+on first use (PEP 562 module ``__getattr__``), so the import itself stays fast.
 """
 
-from brdfkit.brdf import BRDF
+import importlib
+
 from brdfkit.errors import BRDFKitError
-from brdfkit.models import REGISTRY, BRDFModel, Sum, make_model, model_names
-from brdfkit.params import Parameters, ParameterSpec
-from brdfkit.spectral import Bands, Spectrum, as_spectrum
 
 __version__ = "0.3.0"
 
-__all__ = [
-    "BRDF", "REGISTRY", "BRDFKitError", "BRDFModel", "Bands", "ParameterSpec", "Parameters",
-    "Spectrum", "Sum", "as_spectrum", "make_model", "model_names", "__version__",
-]
+NAMES = {
+    "BRDF": "brdfkit.brdf", "REGISTRY": "brdfkit.models", "BRDFModel": "brdfkit.models",
+    "Sum": "brdfkit.models", "make_model": "brdfkit.models", "model_names": "brdfkit.models",
+    "Parameters": "brdfkit.params", "ParameterSpec": "brdfkit.params",
+    "Bands": "brdfkit.spectral", "Spectrum": "brdfkit.spectral",
+    "as_spectrum": "brdfkit.spectral", "load_source": "brdfkit.sources",
+    "read_table": "brdfkit.measured", "fit": "brdfkit.fitting",
+}
+"""Each public name and the module it comes from."""
+SUBPACKAGES = ("checks", "fitting", "geometry", "measured", "models", "plots", "render",
+               "reports", "spectral", "terms")
+
+__all__ = ["BRDFKitError", "__version__", *NAMES, *SUBPACKAGES]
+
+
+def __getattr__(name):
+    if name in SUBPACKAGES:
+        return importlib.import_module(f"brdfkit.{name}")
+    if name in NAMES:
+        value = getattr(importlib.import_module(NAMES[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'brdfkit' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

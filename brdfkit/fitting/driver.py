@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import time
 from contextlib import nullcontext
 
@@ -63,6 +64,8 @@ from brdfkit.fitting.score import losses_of
 from brdfkit.fitting.setup import prepare
 from brdfkit.fitting.stats import fit_statistics, fitted_entries
 from brdfkit.fitting.uncertainty import bound_warnings, standard_errors
+from brdfkit.measured.formats import read_table
+from brdfkit.models.registry import make_model
 from brdfkit.spectral.quantity import Spectrum, as_spectrum
 
 GLOBAL = {"crs2": nlopt.GN_CRS2_LM, "direct-l": nlopt.GN_DIRECT_L, "mlsl": nlopt.G_MLSL_LDS,
@@ -85,7 +88,9 @@ def fit(model, table, loss: str = "ngan", *, global_optimizer: str | None = "crs
         progress: bool = False, linear: bool = True, fix=None, start=None, bounds=None,
         ties=None, vary=(), anisotropic: bool = False, constrained: bool | None = None,
         material: str | None = None, holdout: float = HOLDOUT):
-    """Fit ``model`` (its current values are the start) to ``table``; see the module doc.
+    """Fit ``model`` (its current values are the start; a spec string such as
+    ``"lambert+ggx"`` is a model with its defaults) to ``table`` (a MeasuredBRDF, or the path
+    of a table file); see the module doc.
     ``fix``, ``start``, ``bounds``, ``ties``, ``vary`` (names of parameters a model keeps
     fixed unless told), ``anisotropic``, ``constrained`` and ``material`` say what varies
     (:func:`brdfkit.fitting.setup.prepare`); several materials (``"Au,Ag"``, or
@@ -100,6 +105,13 @@ def fit(model, table, loss: str = "ngan", *, global_optimizer: str | None = "crs
                            f"{', '.join(LOCAL)}")
     if spectral not in ("joint", "per-channel"):
         raise BRDFKitError(f"spectral must be joint or per-channel, got {spectral!r}")
+    if isinstance(model, str):
+        model = make_model(model)
+    if isinstance(table, str | os.PathLike):
+        table = read_table(table)
+    if not callable(getattr(model, "specs", None)):
+        raise BRDFKitError(f"fit takes a model or a model spec string, got "
+                           f"{type(model).__name__}")
     data = FitData.from_table(table, cutoff_deg)
     settings = dict(loss=loss, global_optimizer=global_optimizer,
                     local_optimizer=local_optimizer, seed=seed, starts=max(int(starts), 1),
