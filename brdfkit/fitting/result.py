@@ -29,6 +29,7 @@ from pathlib import Path
 from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write
 from brdfkit.fitting.uncertainty import MIN_CORRELATION, correlations
+from brdfkit.measured.text import read_text
 from brdfkit.models.registry import make_model
 from brdfkit.spectral.quantity import Spectrum
 
@@ -158,30 +159,119 @@ class FitResult:
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "fit") -> FitResult:
+        """The fit result a JSON dict holds; every field is checked (kind, numbers, each
+        parameter's entry) before use, so a damaged file is one BRDFKitError line."""
         if not isinstance(d, dict) or d.get("brdfkit") != MARKER:
             raise BRDFKitError(f"{where}: not a brdfkit fit result (no \"brdfkit\": \"fit\")")
         if d.get("version") != VERSION:
             raise BRDFKitError(f"{where}: fit result version {d.get('version')!r}; this "
                                f"brdfkit reads version {VERSION}")
+        fields = {}
+        for key, (kinds, default) in FIELDS.items():
+            if key not in d and default is REQUIRED:
+                raise BRDFKitError(f"{where}: fit result lacks the field {key!r}")
+            value = d[key] if key in d else default()
+            if not isinstance(value, kinds) or (isinstance(value, bool) and kinds is not bool):
+                raise BRDFKitError(f"{where}: fit result field {key!r} must be "
+                                   f"{_kind_names(kinds)}, got {_json_kind(value)}")
+            fields[key] = value
+        _check_entries(fields, where)
         try:
-            model = make_model(d["model"])
-            model.params.update_from_dict(d["parameters"])
-            return cls(d["model"], model.params.copy(), d["loss"], d["loss_value"],
-                       d["losses"], d["rmse"], d["nfev"], d.get("model_evals", 0),
-                       d["time_s"], d.get("trace", []), d["success"], d["message"],
-                       d.get("warnings", []), d.get("settings", {}), d.get("table", {}), model,
-                       d.get("covariance"), d.get("stats", {}))
-        except KeyError as e:
-            raise BRDFKitError(f"{where}: fit result lacks the field {e.args[0]!r}") from None
+            model = make_model(fields["model"])
+            model.params.update_from_dict(fields["parameters"])
+        except BRDFKitError as e:
+            raise BRDFKitError(f"{where}: {e}") from None
+        return cls(fields["model"], model.params.copy(), fields["loss"], fields["loss_value"],
+                   fields["losses"], fields["rmse"], fields["nfev"], fields["model_evals"],
+                   fields["time_s"], fields["trace"], fields["success"], fields["message"],
+                   fields["warnings"], fields["settings"], fields["table"], model,
+                   fields["covariance"], fields["stats"])
 
     @classmethod
     def load(cls, path) -> FitResult:
         path = Path(path)
         try:
-            d = json.loads(path.read_text(encoding="utf-8"))
+            d = json.loads(read_text(path))
         except json.JSONDecodeError as e:
             raise BRDFKitError(f"{path}: not valid JSON ({e.msg}, line {e.lineno})") from None
         return cls.from_dict(d, str(path))
+
+
+REQUIRED = object()
+_NUMBER = (int, float)
+FIELDS = {
+    "model": (str, REQUIRED), "parameters": (dict, REQUIRED), "loss": (str, REQUIRED),
+    "loss_value": (_NUMBER, REQUIRED), "losses": (dict, REQUIRED), "rmse": (list, REQUIRED),
+    "nfev": (int, REQUIRED), "model_evals": (int, lambda: 0), "time_s": (_NUMBER, REQUIRED),
+    "trace": (list, list), "success": (bool, REQUIRED), "message": (str, REQUIRED),
+    "warnings": (list, list), "settings": (dict, dict), "table": (dict, dict),
+    "covariance": ((dict, type(None)), lambda: None), "stats": (dict, dict),
+}
+"""Field of the JSON file -> (the kinds it may hold, a factory of its default; REQUIRED
+where every file has it: a file written before covariance and stats existed lacks those)."""
+
+
+def _check_entries(fields: dict, where: str) -> None:
+    """Numbers where numbers belong, and each parameter entry's shape (Parameters.to_dict)."""
+    for key, values in (("rmse", fields["rmse"]), ("losses", fields["losses"].values())):
+        if not all(_is_number(v) for v in values):
+            raise BRDFKitError(f"{where}: fit result field {key!r} must hold numbers only")
+    if not all(isinstance(w, str) for w in fields["warnings"]):
+        raise BRDFKitError(f"{where}: fit result field 'warnings' must hold text only")
+    for name, entry in fields["parameters"].items():
+        if not isinstance(entry, dict):
+            entry = {"value": entry}  # a bare value
+        problem = ("it has no value" if "value" not in entry
+                   else "its value must be a number, text, a list of numbers or a spectrum"
+                   if not _is_value(entry["value"])
+                   else "its bounds must be [low, high], numbers or null"
+                   if not _is_bounds(entry.get("bounds", [None, None]))
+                   else "its vary must be true or false"
+                   if not isinstance(entry.get("vary", True), bool)
+                   else "its expr must be text or null"
+                   if not isinstance(entry.get("expr"), str | None)
+                   else "its stderr must be a number, a list of numbers or null"
+                   if not _is_numbers(entry.get("stderr")) else None)
+        if problem:
+            raise BRDFKitError(f"{where}: fit result parameter {name!r}: {problem}")
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, _NUMBER) and not isinstance(x, bool)
+
+
+def _is_value(v) -> bool:
+    """What Spectrum.to_json and a scalar parameter write: a number, text, a list of numbers,
+    or {"rgb": [...], "upsampling": text} / {"wavelengths": [...], "values": [...]}."""
+    if isinstance(v, dict):
+        return all(isinstance(x, str) if k == "upsampling" else _is_numbers(x)
+                   for k, x in v.items())
+    return isinstance(v, str) or _is_numbers(v)
+
+
+def _is_numbers(v) -> bool:
+    return v is None or _is_number(v) or (isinstance(v, list) and all(
+        x is None or _is_number(x) for x in v))
+
+
+def _is_bounds(b) -> bool:
+    return isinstance(b, list) and len(b) == 2 and all(x is None or _is_number(x) for x in b)
+
+
+def _kind_names(kinds) -> str:
+    if kinds == _NUMBER:
+        return "a number"
+    return " or ".join(_JSON_KINDS[k] for k in kinds) if isinstance(kinds, tuple) else (
+        _JSON_KINDS[kinds])
+
+
+def _json_kind(value) -> str:
+    return next((name for kind, name in _JSON_KINDS.items() if type(value) is kind),
+                type(value).__name__)
+
+
+_JSON_KINDS = {str: "text", dict: "an object", list: "a list", int: "an integer",
+               float: "a number", bool: "true or false", type(None): "null"}
 
 
 def _number(x) -> str:

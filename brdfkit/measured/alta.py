@@ -72,6 +72,7 @@ from brdfkit.files import atomic_write
 from brdfkit.geometry.halfdiff import from_half_diff, to_half_diff
 from brdfkit.geometry.vectors import cartesian_to_spherical, half_vector, spherical_to_cartesian
 from brdfkit.measured.table import MeasuredBRDF
+from brdfkit.measured.text import read_text
 from brdfkit.spectral.bands import Bands
 
 COSINE_FLOOR = 1e-6
@@ -198,10 +199,7 @@ def read_alta(path, param_out: str | None = None) -> MeasuredBRDF:
     lacks #PARAM_OUT (it overrides the header's where both are given).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise BRDFKitError(f"{path}: not an ALTA text data file (not UTF-8 text)") from None
+    text = read_text(path)
     lines = text.splitlines()
     head = _parse_header(path, lines)
     n_in, n_out = head.dims
@@ -295,7 +293,11 @@ def _parse_header(path: Path, lines: list[str]) -> _Header:
         elif key == "PARAM_OUT":
             head.param_out = value.split()[0] if value else ""
         elif key == "BRDFKIT_BANDS":
-            head.bands = [float(v) for v in value.split()]
+            try:
+                head.bands = [float(v) for v in value.split()]
+            except ValueError:
+                raise BRDFKitError(f"{path}: bad #BRDFKIT_BANDS line {line!r} (expected "
+                                   f"wavelengths in nm)") from None
         elif key != "ALTA":
             head.entries[key] = value.strip('"')
     if head.dims is None:
@@ -322,7 +324,10 @@ def _bands(path: Path, head: _Header, n_out: int, out: str) -> Bands:
         if len(head.bands) != n_out:
             raise BRDFKitError(f"{path}: #BRDFKIT_BANDS names {len(head.bands)} wavelengths "
                                f"for {n_out} outputs")
-        return Bands.wavelengths(head.bands)
+        try:
+            return Bands.wavelengths(head.bands)
+        except BRDFKitError as e:
+            raise BRDFKitError(f"{path}: #BRDFKIT_BANDS: {e}") from None
     if n_out in (1, 3):
         return Bands.rgb()
     raise BRDFKitError(f"{path}: {n_out} outputs of {out} without wavelengths "

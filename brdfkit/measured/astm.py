@@ -54,6 +54,7 @@ from brdfkit.files import atomic_write
 from brdfkit.geometry.vectors import cartesian_to_spherical, spherical_to_cartesian
 from brdfkit.measured.columns import bands_from_labels, check_finite
 from brdfkit.measured.table import MeasuredBRDF
+from brdfkit.measured.text import read_text
 from brdfkit.spectral.bands import Bands
 
 ANGLES = ("theta_i", "phi_i", "theta_s", "phi_s")
@@ -63,7 +64,7 @@ _SPLIT = re.compile(r"[,\s]+")
 def read_astm(path) -> MeasuredBRDF:
     """The scattered table in an ASTM E1392 file (see the module doc)."""
     path = Path(path)
-    lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    lines = read_text(path).splitlines()
     header, names, head = _header(path, lines)
     bands, band_columns = _bands(path, names, head)
     rows = [i for i in range(head + 1, len(lines)) if _is_data(lines[i])]

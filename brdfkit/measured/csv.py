@@ -36,6 +36,7 @@ from brdfkit.files import atomic_write
 from brdfkit.geometry.vectors import cartesian_to_spherical, spherical_to_cartesian
 from brdfkit.measured.columns import bands_from_labels, check_finite
 from brdfkit.measured.table import MeasuredBRDF
+from brdfkit.measured.text import read_text
 from brdfkit.spectral.bands import RGB_LABELS, Bands
 
 ANGLES = ("theta_i", "phi_i", "theta_o", "phi_o")
@@ -77,7 +78,7 @@ def read_pairs(path) -> np.ndarray:
 def _read_header(path, expected: str):
     """(path, text, lines, index of the header line, lower-case column names)."""
     path = Path(path)
-    text = path.read_text(encoding="utf-8-sig")
+    text = read_text(path)
     lines = text.splitlines()
     head = next((i for i, line in enumerate(lines) if not line.lstrip().startswith("#")
                  and line.strip()), None)
@@ -141,6 +142,9 @@ def _numbers(path: Path, text: str, head: int, count: int, columns=None) -> np.n
                            f"{count} numbers)") from None
     if data.shape[0] == 0:
         raise BRDFKitError(f"{path}: no rows after the header")
+    if data.shape[1] != count:  # one row, which loadtxt does not compare with the header
+        raise BRDFKitError(f"{path}: {data.shape[1]} numbers in the row after the header, "
+                           f"which names {count} columns")
     return data
 
 

@@ -9,11 +9,14 @@ the field count (uint32), then per field: name length (uint16) and name
 (ndim × uint64); the data is C-ordered at that offset.
 
 ``read_tensor_file`` checks every header entry and that each field's data lies
-inside the file; any violation is one BRDFKitError line naming the file.
+inside the file (sizes in exact integers, so a shape whose product overflows 64 bits is
+caught too) before it takes a view; nothing is allocated beyond the file's bytes. Any
+violation is one BRDFKitError line naming the file.
 """
 
 from __future__ import annotations
 
+import math
 import struct
 from pathlib import Path
 
@@ -51,11 +54,14 @@ def read_tensor_file(path) -> dict[str, np.ndarray]:
         header.append((name, np.dtype(DTYPES[dtype]), offset, shape))
     fields = {}
     for name, dtype, offset, shape in header:
-        count = int(np.prod(shape, dtype=np.int64))
+        count = math.prod(shape)  # Python integers: a crafted shape cannot overflow
+        field = f"field {name!r} ({'x'.join(map(str, shape))} {dtype.name})"
         if offset + count * dtype.itemsize > len(raw):
-            raise BRDFKitError(f"{path}: truncated tensor file: field {name!r} "
-                               f"({'x'.join(map(str, shape))} {dtype.name}) ends past the "
-                               f"file's {len(raw)} bytes")
+            raise BRDFKitError(f"{path}: truncated tensor file: {field} ends past the file's "
+                               f"{len(raw)} bytes")
+        if max(shape, default=0) > len(raw):  # an empty field could declare any shape
+            raise BRDFKitError(f"{path}: tensor {field} has an axis longer than the file's "
+                               f"{len(raw)} bytes")
         fields[name] = np.frombuffer(raw, dtype, count, offset).reshape(shape)
     return fields
 

@@ -79,9 +79,11 @@ class Marginal2D:
         return np.stack([x, y], -1)
 
     def _patch(self, pos):
-        """Flat index of each point's patch corner (x0, y0) and the fraction inside it."""
+        """Flat index of each point's patch corner (x0, y0) and the fraction inside it; a NaN
+        position (the inverse of a row of zeros) reads patch 0 with a NaN fraction, so what
+        is interpolated there is NaN too."""
         scaled = np.clip(np.asarray(pos, dtype=np.float64), 0.0, 1.0) * [self.w - 1, self.h - 1]
-        corner = np.minimum(scaled.astype(np.intp), [self.w - 2, self.h - 2])
+        corner = np.minimum(np.nan_to_num(scaled).astype(np.intp), [self.w - 2, self.h - 2])
         return corner[:, 0] + corner[:, 1] * self.w, scaled - corner
 
     def _corners(self, params, n):

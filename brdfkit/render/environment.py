@@ -26,7 +26,14 @@ float array. ``sky`` is the built-in procedural sky (:func:`sky`).
 
 from __future__ import annotations
 
+import io
+import math
+import os
+import sys
+import tempfile
+import tokenize
 import warnings
+from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 
 import numpy as np
@@ -163,29 +170,37 @@ def load_environment(spec) -> UniformEnvironment | LatLongEnvironment | None:
     if text.lower() == "sky":
         return sky()
     values = numbers_or_none(text)
-    if values is None:
-        return LatLongEnvironment(read_image(Path(text)))
-    return UniformEnvironment(values[0] if len(values) == 1 else values)
+    if values is not None:
+        return UniformEnvironment(values[0] if len(values) == 1 else values)
+    path = Path(text)
+    img = read_image(path)
+    try:
+        return LatLongEnvironment(img)
+    except BRDFKitError as e:
+        raise BRDFKitError(f"{path}: {e}") from None
+
+
+EXR_MAX_EXPANSION = 1032
+"""The most pixel bytes an .exr may decode to per byte of file: deflate's largest ratio
+(zlib's technical notes: 1032:1), the highest of OpenEXR's lossless codecs. A header that
+declares more is refused before OpenEXR allocates its pixel buffer."""
 
 
 def read_image(path: Path) -> np.ndarray:
-    """A float image H × W × 3 from .exr (OpenEXR), .npy, or what imageio can read."""
+    """A float image H × W × 3 from .exr (OpenEXR), .npy, or what imageio can read.
+
+    The sizes an .exr or .npy header declares are checked against the file's size before
+    anything is allocated (``EXR_MAX_EXPANSION``; a .npy array must fit in its file)."""
     if not path.exists():
         raise BRDFKitError(f"{path}: no such environment file (or give 'sky' or a radiance)")
+    if not path.is_file():
+        raise BRDFKitError(f"{path}: not a file (an environment is an image file, 'sky' or a "
+                           f"radiance)")
     suffix = path.suffix.lower()
     if suffix == ".npy":
-        img = np.load(path)
+        img = _read_npy(path)
     elif suffix == ".exr":
-        import OpenEXR
-
-        with OpenEXR.File(str(path)) as f:
-            channels = f.channels()
-            if "RGB" in channels:
-                img = channels["RGB"].pixels
-            elif all(c in channels for c in "RGB"):
-                img = np.stack([channels[c].pixels for c in "RGB"], -1)
-            else:
-                raise BRDFKitError(f"{path}: no R, G, B channels (has {', '.join(channels)})")
+        img = _read_exr(path)
     else:
         import imageio.v3 as iio
 
@@ -194,9 +209,103 @@ def read_image(path: Path) -> np.ndarray:
                 warnings.simplefilter("ignore", DeprecationWarning)
                 img = iio.imread(path)
         except Exception as e:  # imageio raises several kinds; report in one line
-            raise BRDFKitError(f"{path}: cannot read this image ({str(e).splitlines()[0]}); "
+            raise BRDFKitError(f"{path}: cannot read this image ({_first_line(e)}); "
                                f"use .exr or .npy") from None
-    img = np.asarray(img, dtype=np.float64)
+    with np.errstate(invalid="ignore"):  # a signalling NaN; LatLongEnvironment refuses NaN
+        img = np.asarray(img, dtype=np.float64)
     if img.ndim == 2:
         img = np.repeat(img[..., None], 3, -1)
     return img
+
+
+def _read_npy(path: Path) -> np.ndarray:
+    """A numeric 2-D or 3-D .npy array (numpy's format 1.0 or 2.0), its header checked
+    against the file's size before the data is read (numpy.lib.format)."""
+    fmt = np.lib.format
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        try:
+            version = fmt.read_magic(f)
+            read_header = {(1, 0): fmt.read_array_header_1_0,
+                           (2, 0): fmt.read_array_header_2_0}.get(version)
+            if read_header is not None:
+                shape, fortran, dtype = read_header(f)  # ast/tokenize parse the header text
+        except (ValueError, TypeError, EOFError, SyntaxError, tokenize.TokenError) as e:
+            raise BRDFKitError(f"{path}: not a .npy array ({_first_line(e)})") from None
+        if read_header is None:
+            raise BRDFKitError(f"{path}: .npy format version {version[0]}.{version[1]} is not "
+                               f"supported (brdfkit reads 1.0 and 2.0)")
+        if dtype.kind not in "biuf" or dtype.fields is not None or dtype.subdtype is not None:
+            raise BRDFKitError(f"{path}: a .npy environment holds numbers, not {dtype}")
+        if len(shape) not in (2, 3) or min(shape) < 0:
+            raise BRDFKitError(f"{path}: a .npy environment is H x W x 3, got shape {shape}")
+        count = math.prod(shape)
+        if count * dtype.itemsize > size - f.tell():
+            raise BRDFKitError(f"{path}: truncated .npy file: its header declares {shape} "
+                               f"{dtype}, {count * dtype.itemsize} bytes, the file holds "
+                               f"{size - f.tell()} after the header")
+        data = np.fromfile(f, dtype=dtype, count=count)
+    return data.reshape(shape[::-1]).T if fortran else data.reshape(shape)
+
+
+def _read_exr(path: Path) -> np.ndarray:
+    """The R, G, B channels of an .exr (OpenEXR), its data window checked first.
+
+    OpenEXR's C library reports a corrupt file on file descriptor 2 and its Python binding
+    prints a warning to stdout before raising; both are captured (``_captured``), and the
+    library's own reason becomes the one line of the error."""
+    import OpenEXR
+
+    messages: list[str] = []
+    try:
+        with _captured(messages):
+            with OpenEXR.File(str(path), header_only=True) as f:  # the header lives with f
+                lo, hi = (np.asarray(c, dtype=np.int64) for c in f.header()["dataWindow"])
+                planes = len(f.header()["channels"])
+            width, height = (hi - lo + 1).tolist()
+            if width < 1 or height < 1:
+                raise BRDFKitError(f"{path}: empty .exr data window {width} x {height}")
+            if width * height * planes * 4 > EXR_MAX_EXPANSION * path.stat().st_size:
+                raise BRDFKitError(f"{path}: the .exr header declares {width} x {height} "
+                                   f"pixels of {planes} channels, more than its "
+                                   f"{path.stat().st_size} bytes can hold")
+            with OpenEXR.File(str(path)) as f:
+                channels = f.channels()
+                names = list(channels)
+                if "RGB" in channels or "RGBA" in channels:
+                    img = channels["RGB" if "RGB" in channels else "RGBA"].pixels[..., :3]
+                elif all(c in channels for c in "RGB"):
+                    img = np.stack([channels[c].pixels for c in "RGB"], -1)
+                else:
+                    img = None
+    except BRDFKitError:
+        raise
+    except Exception as e:  # OpenEXR raises RuntimeError, ValueError, ...; one line
+        reasons = [m.split(": ", 1)[-1] for m in messages if "EXR_ERR" in m]
+        raise BRDFKitError(f"{path}: cannot read this .exr "
+                           f"({reasons[0] if reasons else _first_line(e)})") from None
+    if img is None:
+        raise BRDFKitError(f"{path}: no R, G, B channels (has {', '.join(names) or 'none'})")
+    return img
+
+
+@contextmanager
+def _captured(messages: list[str]):
+    """Run the block with file descriptor 2 and sys.stdout going to buffers, whose lines are
+    appended to ``messages`` afterwards."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as err, redirect_stdout(io.StringIO()) as out:
+        os.dup2(err.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            err.seek(0)
+            messages += err.read().decode(errors="replace").splitlines()
+            messages += out.getvalue().splitlines()
+
+
+def _first_line(e: Exception) -> str:
+    return (str(e).splitlines() or [type(e).__name__])[0]
