@@ -7,9 +7,9 @@ model sit beside it (``….checks.json``). KEY (:func:`fit_key`) is the first 16
 digits of the SHA-256 of: the table's content hash (:func:`table_hash`), the spec,
 the loss, the seed, every other keyword argument of :func:`brdfkit.fitting.fit`
 that can change the result, with fit's defaults filled in (cutoff, optimizers, their
-budgets, starts, subsample size, spectral mode, linear solving; not ``progress``),
-any extra option given (fixed or tied values, when a caller has them), brdfkit's
-version and :data:`FIT_VERSION`. Change any of them, or the table's bytes, and the name
+budgets, starts, subsample size, spectral mode, linear solving, holdout, and the
+fixed values, starts, bounds, ties, freed parameters and material; not ``progress``),
+brdfkit's version and :data:`FIT_VERSION`. Change any of them, or the table's bytes, and the name
 changes: the fit is made again. The table's bands are part of its bytes. An unreadable
 entry counts as absent (fitted again and overwritten).
 """

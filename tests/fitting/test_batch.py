@@ -2,13 +2,14 @@
 
 import json
 import sqlite3
+from pathlib import Path
 
 import pytest
 from fit_tables import noisy_table
 
 from brdfkit.cli import main
 from brdfkit.errors import BRDFKitError
-from brdfkit.fitting.batch import run_batch
+from brdfkit.fitting.batch import SCHEMA, run_batch
 from brdfkit.measured import write_table
 from brdfkit.models import make_model
 
@@ -146,3 +147,127 @@ def test_a_database_without_keys_is_refitted_once(tables, tmp_path, monkeypatch)
     rows = json.loads((out / "results.json").read_text())
     assert len(rows) == 1 and rows[0]["key"] and rows[0]["finished"] != "2020-01-01T00:00:00"
     assert run_batch([tables[0]], ["lambert"], out, options=OPTIONS)["skipped"] == 1
+
+
+def _no_work(*a, **k):
+    raise AssertionError("a fit started although an option was bad")
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"loss": "bogus"}, "unknown loss 'bogus'"),
+    ({"global_optimizer": "foo"}, "unknown global optimizer 'foo'"),
+    ({"local_optimizer": "bar"}, "unknown local optimizer 'bar'"),
+    ({"cutoff_deg": -5.0}, r"--cutoff must be in \(0, 90\]"),
+    ({"cutoff_deg": float("nan")}, r"--cutoff must be in \(0, 90\]"),
+    ({"cutoff_deg": 95.0}, r"--cutoff must be in \(0, 90\]"),
+    ({"seed": -1}, "--seed must be an integer"),
+    ({"seed": 1.5}, "--seed must be an integer"),
+    ({"global_evals": 0}, "global_evals must be a positive integer"),
+    ({"starts": 0}, "starts must be a positive integer"),
+    ({"holdout": 1.0}, r"holdout fraction must be in \[0, 1\)"),
+    ({"spectral": "both"}, "spectral must be joint or per-channel"),
+    ({"cutoff": 60.0}, "unknown fit option 'cutoff'"),
+    ({"fix": {"bogus": "1"}}, "--fix bogus: no model of the batch"),
+    ({"ties": {"kd": "nonsense"}}, "unknown parameter 'nonsense'"),
+    ({"fix": {"albedo": "7"}}, "outside its bounds"),
+    ({"material": "Au"}, "--material Au: no model of the batch"),
+])
+def test_every_option_is_checked_before_any_work(tables, tmp_path, monkeypatch, options,
+                                                 message):
+    import brdfkit.fitting.batch as batch
+
+    monkeypatch.setattr(batch, "_execute", _no_work)
+    out = tmp_path / "never"
+    with pytest.raises(BRDFKitError, match=message):
+        run_batch(tables[:1], ["lambert", "blinn-phong"], out, options=options)
+    assert not out.exists()  # nothing written either
+
+
+@pytest.mark.parametrize("argv", [["--loss", "bogus"], ["--optimizer", "foo+lbfgs"],
+                                  ["--optimizer", "crs2+bar"], ["--cutoff", "-5"],
+                                  ["--seed", "-1"], ["--fix", "nope=1"]])
+def test_cli_bad_options_exit_2_with_one_line(tables, tmp_path, capsys, monkeypatch, argv):
+    import brdfkit.fitting.batch as batch
+
+    monkeypatch.setattr(batch, "_execute", _no_work)
+    out = tmp_path / "never"
+    assert main(["fit-batch", str(tables[0]), "--model", "lambert", *argv, "--out",
+                 str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("brdfkit: error: ") and err.count("\n") == 1
+    assert not out.exists()
+
+
+def _pairs_in_process(pending, options, workers, scheduler, progress):
+    """The pool's work, in this process: fit_pair on each pair."""
+    from brdfkit.fitting.batch import fit_pair
+
+    for t, s in pending:
+        yield (t, s), fit_pair(t, s, options)
+
+
+def test_a_bad_table_fails_its_pairs_and_the_cli_exits_1(tables, tmp_path, capsys,
+                                                         monkeypatch):
+    """A table that cannot be decoded is recorded as failed pairs, the other table is
+    fitted, and the command exits 1 with a summary line on stderr."""
+    import brdfkit.fitting.batch as batch
+
+    monkeypatch.setattr(batch, "_execute", _pairs_in_process)
+    bad = tmp_path / "bad.csv"
+    bad.write_bytes(b"theta_i,phi_i,theta_o,phi_o,r\n\xff\xfe\x00\x81,1,2,3,4\n")
+    out = tmp_path / "batch"
+    argv = ["fit-batch", str(tables[0]), str(bad), "--model", "lambert", "--loss", "l2",
+            "--out", str(out)]
+    assert main(argv) == 1
+    cap = capsys.readouterr()
+    assert cap.err == f"brdfkit: 1 of 2 pairs failed; their errors are in {out / 'results.csv'}\n"
+    rows = {Path(r["table_path"]).name: r for r in
+            json.loads((out / "results.json").read_text())}
+    assert rows["t0.csv"]["status"] == "done" and rows["bad.csv"]["status"] == "error"
+    assert rows["bad.csv"]["error"]
+    assert main(argv) == 1  # a rerun tries the failed pair again, and skips the done one
+    assert "1 already done, 1 failed" in capsys.readouterr().out
+
+
+def test_each_model_takes_the_fixes_that_name_its_parameters(tables, tmp_path, monkeypatch):
+    """As in compare: --fix n=… concerns blinn-phong only; lambert is fitted without it."""
+    import brdfkit.fitting.batch as batch
+
+    monkeypatch.setattr(batch, "_execute", _pairs_in_process)
+    out = tmp_path / "batch"
+    counts = run_batch(tables[:1], ["lambert", "blinn-phong"], out,
+                       options={**OPTIONS, "fix": {"n": "25"}})
+    assert counts["fitted"] == 2 and counts["failed"] == 0
+    rows = {r["model"]: r for r in json.loads((out / "results.json").read_text())}
+    fitted = json.loads((out / rows["blinn-phong"]["fit_file"]).read_text())["parameters"]
+    assert fitted["n"]["value"] == 25.0 and fitted["n"]["vary"] is False
+
+
+@pytest.mark.parametrize("damage", ["random bytes", "damaged pages", "foreign table"])
+def test_a_corrupt_database_is_one_clear_error(tables, tmp_path, capsys, damage):
+    out = tmp_path / "batch"
+    out.mkdir()
+    db_path = out / "results.sqlite"
+    if damage == "random bytes":
+        db_path.write_bytes(bytes(range(256)) * 20)
+    elif damage == "foreign table":
+        with sqlite3.connect(db_path) as db:
+            db.execute("CREATE TABLE fits (a, b)")
+        db.close()
+    else:
+        with sqlite3.connect(db_path) as db:
+            db.execute(SCHEMA)
+            db.executemany("INSERT INTO fits (table_path, model, loss, status) VALUES "
+                           "(?, 'm', 'ngan', 'done')", [(f"/t{i}" * 30,) for i in range(2000)])
+        db.close()
+        data = bytearray(db_path.read_bytes())
+        data[len(data) // 3: 2 * len(data) // 3] = b"\x5a" * (len(data) // 3)
+        db_path.write_bytes(bytes(data))
+    before = db_path.read_bytes()
+    with pytest.raises(BRDFKitError, match="results.sqlite: not (a readable )?fit-batch'?s? "
+                                           "database"):
+        run_batch(tables[:1], ["lambert"], out, options=OPTIONS)
+    assert main(["fit-batch", str(tables[0]), "--model", "lambert", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("brdfkit: error: ") and err.count("\n") == 1
+    assert db_path.read_bytes() == before  # the user's file is left as it was
