@@ -2,10 +2,12 @@
 
 It only parses arguments and calls the library. Angles are in degrees,
 ``θ,φ`` pairs. Every command that produces numbers has ``--json`` (plain
-JSON on stdout); otherwise output is rich tables. Bad input (BRDFKitError,
-OSError, argument errors) prints exactly one line ``brdfkit: error: ...`` on
-stderr and exits with status 2; ``brdfkit check`` exits with status 1 when a
-check contradicts what the model claims.
+JSON on stdout); otherwise output is rich tables. Exit status, for every
+command: 0 ok; 1 a checked claim fails (``brdfkit check``: a check contradicts
+what the model claims); 2 bad input (BRDFKitError, OSError, argument errors),
+with exactly one line ``brdfkit: error: ...`` on stderr; 130 interrupted (SIGINT
+or SIGTERM: brdfkit.interrupts). Options and output paths are checked before
+any work (brdfkit.files.check_output), so bad input writes nothing.
 """
 
 from __future__ import annotations
@@ -13,14 +15,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from brdfkit import __version__
+from brdfkit import __version__, interrupts
 from brdfkit.brdf import UNIT_TOLERANCE
 from brdfkit.errors import BRDFKitError
+from brdfkit.files import atomic_write, check_directory, check_output
 from brdfkit.geometry.vectors import cartesian_to_spherical, directions_from_degrees
 from brdfkit.measured.alta import OUTPUTS as ALTA_OUTPUTS
 from brdfkit.measured.csv import read_pairs
@@ -34,9 +38,35 @@ RANK_CHOICES = ("loss", "aic", "bic", "heldout")
 """``compare --rank`` (brdfkit.reports.compare.RANKS; not imported here, to keep the
 command's start quick)."""
 
+DIRECTION_NOTE = ("one with a leading minus may be written --wi=-0.5,0,0.866; "
+                  "--wi -0.5,0,0.866 works too")
+"""How the --help texts say that a value may start with a minus."""
+EXPORT_SUFFIXES = {"mitsuba": {".xml", ".json"}, "pbrt": {".pbrt"}, "gltf": {".gltf"}}
+"""``export --out``: the file suffixes of each format (Mitsuba: XML, or a .json dictionary)."""
 PLOT_KINDS = ("slice", "polar", "albedo", "halfdiff", "sweep")
 TABLE_SUFFIXES = ", ".join(sorted(FORMATS))
 """Every table file suffix brdfkit reads, for the --help texts."""
+WRITTEN_SUFFIXES = frozenset(s for s, f in FORMATS.items() if f.write)
+"""The table file suffixes brdfkit writes."""
+SCATTERED_SUFFIXES = WRITTEN_SUFFIXES - {".binary"}
+"""Those that hold a scattered table (a measurement; MERL .binary holds its grid only)."""
+
+
+NEGATIVE_NUMBERS = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+                              r"(?:,\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)*$")
+"""A number or comma list of numbers with a leading minus: a value, not an option."""
+MAX_SEED = 2**32 - 1
+"""Seeds are integers in [0, MAX_SEED] (Mitsuba's sampler takes 32 bits)."""
+MAX_SIZE = 8192
+"""``render --size``: the largest image height (a render holds about 300 bytes a pixel:
+1.6 GB at 2048² measured, 20 GB at 8192²)."""
+MAX_RESOLUTION = 4096
+"""``measure --resolution``: the largest height field (4096² cells, 3.4·10^7 triangles:
+9.4 GB measured)."""
+MAX_BINS = 10**6
+"""``measure --bins``: the most outgoing bins (Nθ·Nφ)."""
+MAX_SAMPLES = 2**24
+"""``check --samples``: the most samples per chi-square test (0.4 GiB per (N, 3) array)."""
 
 
 class UsageError(Exception):
@@ -44,6 +74,13 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # An argument that starts with a minus is taken as an option unless argparse's
+        # negative-number pattern matches it; widened to comma lists of numbers, so that
+        # a vector such as --wi -0.5,0,0.866 is a value (no option is a number).
+        self._negative_number_matcher = NEGATIVE_NUMBERS
+
     def error(self, message):
         raise UsageError(message)
 
@@ -61,8 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("source", metavar="SOURCE",
                    help=f"a model spec such as lambert+phong, or a table file ({TABLE_SUFFIXES})")
     _add_params(p)
-    p.add_argument("--wi", metavar="θ,φ", help="light direction in degrees (or unit x,y,z)")
-    p.add_argument("--wo", metavar="θ,φ", help="view direction in degrees (or unit x,y,z)")
+    p.add_argument("--wi", metavar="θ,φ", help="light direction in degrees, or a unit vector "
+                   "x,y,z (" + DIRECTION_NOTE + ")")
+    p.add_argument("--wo", metavar="θ,φ", help="view direction in degrees, or a unit vector x,y,z")
     p.add_argument("--pairs", metavar="FILE.csv", type=Path,
                    help="CSV with header columns theta_i, phi_i, theta_o, phi_o (degrees)")
     _add_bands(p)
@@ -77,9 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"a model spec such as lambert+phong, or a table file ({TABLE_SUFFIXES})")
     _add_params(p)
     _add_bands(p)
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--samples", type=_positive_int, default=2**19, metavar="N",
-                   help="samples per chi-square sampling test (default 2^19)")
+    _add_seed(p)
+    p.add_argument("--samples", type=_count(MAX_SAMPLES), default=2**19, metavar="N",
+                   help="samples per chi-square sampling test (default 2^19, at most 2^24)")
     p.add_argument("--dump", metavar="DIR", type=Path,
                    help="write the chi-square tables of failed sampling tests here (.npz)")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -106,15 +144,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gaussian, vgrooves, bumps or beads")
     p.add_argument("--sigma", default="0.2", metavar="σ[,σy]",
                    help="gaussian: RMS slope, or RMS slopes along x,y (default 0.2)")
-    p.add_argument("--angle", type=float, default=30.0, help="vgrooves: facet angle, degrees")
-    p.add_argument("--resolution", type=_positive_int, help="height-field grid cells per side")
-    p.add_argument("--correlation", type=float, default=2.0,
+    p.add_argument("--angle", type=_finite_float, default=30.0,
+                   help="vgrooves: facet angle, degrees")
+    p.add_argument("--resolution", type=_count(MAX_RESOLUTION),
+                   help=f"height-field grid cells per side (at most {MAX_RESOLUTION})")
+    p.add_argument("--correlation", type=_finite_float, default=2.0,
                    help="gaussian: correlation length in grid cells (default 2)")
     p.add_argument("--material", default="mirror", metavar="SPEC",
                    help="mirror, conductor:NAME|N,K, dielectric:ETA or lambert:ALBEDO")
     p.add_argument("--base", metavar="SPEC", help="a substrate plane under the surface "
                    "(beads: the binder, default lambert:0.5)")
-    p.add_argument("--base-depth", type=float, default=0.5,
+    p.add_argument("--base-depth", type=_finite_float, default=0.5,
                    help="substrate depth below the lowest point (default 0.5)")
     p.add_argument("--back", default="conductor:Al", metavar="SPEC",
                    help="beads: the coat behind the beads (default conductor:Al)")
@@ -122,14 +162,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="incidence polar angles, degrees")
     p.add_argument("--phi-i", default="0", metavar="φ,...", help="incidence azimuths, degrees")
     p.add_argument("--rays", type=_positive_int, default=100_000, help="rays per incidence")
-    p.add_argument("--bins", default="9x24", metavar="NθxNφ", help="outgoing bins (default 9x24)")
+    p.add_argument("--bins", default="9x24", metavar="NθxNφ",
+                   help=f"outgoing bins (default 9x24, Nθ·Nφ at most {MAX_BINS:.0e})")
     p.add_argument("--order", choices=("all", "single"), default="all",
                    help="count every bounce, or single scattering only")
     p.add_argument("--max-bounces", type=_positive_int, default=100)
     _add_bands(p)
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed(p)
     p.add_argument("--out", type=Path, required=True, metavar="TABLE",
-                   help="the table to write (.csv)")
+                   help="the table to write (" + ", ".join(sorted(SCATTERED_SUFFIXES)) + ")")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.set_defaults(run=cmd_measure)
 
@@ -143,7 +184,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_fit)
 
     p = sub.add_parser("fit-batch", help="fit several models to several tables, resumably "
-                                         "(local process pool or Dask)")
+                                         "(local process pool or Dask)",
+                       description="Fit every (TABLE, SPEC) pair not yet done under these "
+                                   "settings (table content, spec, loss, seed, cutoff, "
+                                   "optimizer, fixes and ties: one key); every option is "
+                                   "checked before any fitting starts. Exit status: 0 all "
+                                   "pairs fitted or already done, 1 some pairs failed (a "
+                                   "summary line on stderr; each error is in results.csv, "
+                                   "and a rerun tries them again), 2 bad input, 130 "
+                                   "interrupted.")
     p.add_argument("tables", metavar="TABLE", nargs="+", type=Path, help="table files")
     p.add_argument("--model", dest="models", action="append", required=True, metavar="SPEC",
                    help="a model spec (repeatable)")
@@ -166,7 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model specs (default: every model, and lambert + the specular ones)")
     p.add_argument("--loss", action="append", metavar="NAME",
                    help="loss to fit under (repeatable; the first ranks; default ngan)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed(p)
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="report directory (default reports/<name>/)")
     p.add_argument("--rank", choices=RANK_CHOICES, metavar="|".join(RANK_CHOICES),
@@ -192,9 +241,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--to", required=True, choices=("mitsuba", "pbrt", "gltf"),
                    help="the renderer's format")
     p.add_argument("--out", type=Path, metavar="FILE",
-                   help="write here, atomically (default: stdout); mitsuba: a .json FILE gets "
-                        '{"bsdf": the mi.load_dict dictionary, "brdfkit": the header}, any '
-                        "other the XML")
+                   help="write here, atomically (default: stdout): mitsuba .xml (the XML) or "
+                        '.json ({"bsdf": the mi.load_dict dictionary, "brdfkit": the header}), '
+                        "pbrt .pbrt, gltf .gltf")
     p.add_argument("--json", action="store_true",
                    help='print {"out": FILE or null, "exact": BOOL, "max_rel_error": X}; '
                         'without --out the material is its "text" entry, so that stdout '
@@ -218,7 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("source", metavar="SOURCE", help="a model spec or a table file")
     _add_params(p)
     p.add_argument("--wi", required=True, metavar="θ,φ",
-                   help="light direction in degrees (or unit x,y,z)")
+                   help="light direction in degrees, or a unit vector x,y,z (" + DIRECTION_NOTE
+                        + ")")
     p.add_argument("--compare", metavar="SOURCE2",
                    help="a second SOURCE overlaid semi-transparent (e.g. a fit over a table)")
     p.add_argument("-q", "--compare-param", action="append", default=[], metavar="NAME=VALUE",
@@ -243,11 +293,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a parameter value of SOURCE2 (repeatable)")
     p.add_argument("--theta-i", default="0,30,60", metavar="θ,θ,...",
                    help="incidence angles in degrees for slices (default 0,30,60)")
-    p.add_argument("--phi-i", type=float, default=0.0, metavar="φ",
+    p.add_argument("--phi-i", type=_finite_float, default=0.0, metavar="φ",
                    help="azimuth of the plane of incidence in degrees (default 0)")
     p.add_argument("--cosine", action="store_true", help="slices of f cos θo instead of f")
     p.add_argument("--log", action="store_true", help="slices on a log scale")
-    p.add_argument("--phi-d", type=float, default=90.0, metavar="φd",
+    p.add_argument("--phi-d", type=_finite_float, default=90.0, metavar="φd",
                    help="the difference azimuth of θh-θd maps in degrees (default 90)")
     p.add_argument("--vary", action="append", default=[], metavar="NAME=V1,V2,...",
                    help="sweep: a parameter and its values (once for rows, twice for a grid)")
@@ -268,8 +318,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(D65, A, ...); default dir:-1,1,1:3")
     p.add_argument("--ambient", default="0", metavar="I",
                    help="ambient light I_a: a number or r,g,b (default 0)")
-    p.add_argument("--ka", metavar="K", help="ambient reflectance k_a O_d (default: the "
-                                             "BRDF's albedo at normal incidence)")
+    p.add_argument("--ka", metavar="K", help="ambient reflectance k_a O_d, a number or r,g,b "
+                                             "in [0, 1] (default: the BRDF's albedo at normal "
+                                             "incidence)")
     p.add_argument("--attenuation", default="none", metavar="none|inverse-square|C1,C2,C3",
                    help="point-light attenuation (default none)")
     p.add_argument("--illumination", default=None, metavar="local|direct|global[,...]",
@@ -288,17 +339,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "interpolated, or the normal interpolated (default: per pixel)")
     p.add_argument("--mesh", type=Path, metavar="FILE.obj|.ply",
                    help="render the SOURCE on this triangle mesh (local and direct)")
-    p.add_argument("--clamp", type=float, metavar="L",
+    p.add_argument("--clamp", type=_finite_float, metavar="L",
                    help="clip every pixel channel to [0, L] (recorded in the image metadata)")
     p.add_argument("--mitsuba-scene", type=Path, metavar="OUT.xml",
                    help="also write the Mitsuba 3 scene file of the (last) render")
     _add_bands(p)
-    p.add_argument("--size", type=_positive_int, default=256, metavar="N",
-                   help="image height in pixels (default 256)")
+    p.add_argument("--size", type=_count(MAX_SIZE), default=256, metavar="N",
+                   help=f"image height in pixels (default 256, at most {MAX_SIZE}; about 300 "
+                        "bytes of memory a pixel)")
     p.add_argument("--spp", type=_positive_int, default=None, metavar="N",
                    help="samples per pixel (default: 1, the pixel centres, in local and "
                         "direct on spheres; 64 in global and on cornell; a scene file's own)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed(p)
     p.add_argument("--env", metavar="FILE|sky|L",
                    help="environment: a lat-long image (.exr, .npy, ...), sky, or a radiance")
     p.add_argument("--ground", choices=("auto", "yes", "no"), default="auto",
@@ -331,18 +383,33 @@ def _add_bands(p):
 
 
 def main(argv=None) -> int:
-    try:
-        args = build_parser().parse_args(argv)
-        return args.run(args)
-    except SystemExit as e:  # --help and --version
-        return e.code if isinstance(e.code, int) else 0
-    except (BRDFKitError, UsageError) as e:
-        return _fail(str(e))
-    except BrokenPipeError:  # stdout closed early (| head): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 1
-    except OSError as e:
-        return _fail(f"{e.filename}: {e.strerror}" if e.filename and e.strerror else str(e))
+    """Run one command; returns the exit status (module doc). SIGINT and SIGTERM stop it
+    (brdfkit.interrupts): status 130, one line on stderr, no file put in place after the
+    signal, even where a library swallowed the KeyboardInterrupt and the command went on."""
+    with interrupts.stop_on_signals():
+        try:
+            try:
+                args = build_parser().parse_args(argv)
+                code = args.run(args)
+            finally:
+                interrupts.check()  # a signal wins over whatever the command did after it
+            return code
+        except KeyboardInterrupt as e:
+            print(f"brdfkit: interrupted{f' ({e})' if str(e) else ''}; nothing more was "
+                  "written", file=sys.stderr)
+            return 130
+        except SystemExit as e:  # --help and --version
+            return e.code if isinstance(e.code, int) else 0
+        except (BRDFKitError, UsageError) as e:
+            return _fail(str(e))
+        except MemoryError:
+            return _fail("not enough memory for this command: ask for less (a smaller "
+                         "--size, --resolution, --bands, --samples, or a smaller table)")
+        except BrokenPipeError:  # stdout closed early (| head): stop quietly
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 1
+        except OSError as e:
+            return _fail(f"{e.filename}: {e.strerror}" if e.filename and e.strerror else str(e))
 
 
 def _fail(message: str) -> int:
@@ -390,6 +457,8 @@ def cmd_eval(args) -> int:
 def cmd_check(args) -> int:
     from brdfkit.checks import check_model  # scipy.stats is slow to import; only check needs it
 
+    if args.dump is not None:
+        check_directory(args.dump, "--dump")
     model = load_source(args.model, parse_params(args.param))
     report = check_model(model, args.bands, seed=args.seed, dump_dir=args.dump,
                           sample_count=args.samples)
@@ -431,7 +500,13 @@ def cmd_info(args) -> int:
 
 def cmd_render(args) -> int:
     from brdfkit.render import render_modes
+    from brdfkit.render.image import FORMATS as IMAGE_SUFFIXES
 
+    check_output(args.out, "--out", IMAGE_SUFFIXES)
+    if args.mitsuba_scene is not None:
+        check_output(args.mitsuba_scene, "--mitsuba-scene", {".xml"})
+    if args.ka is not None:
+        _reflectance(args.ka, "--ka")
     params = parse_params(args.param)
     result = render_modes(
         args.sources, params, modes=args.illumination, scene=args.scene, out=args.out,
@@ -451,6 +526,7 @@ def cmd_render(args) -> int:
 def cmd_convert(args) -> int:
     from brdfkit.measured import read_table, write_table
 
+    check_output(args.output, "the output table", WRITTEN_SUFFIXES)
     table = read_table(args.input, param_out=args.param_out)
     table.metadata["converted_from"] = args.input.name
     write_table(table, args.output)
@@ -465,10 +541,13 @@ def cmd_measure(args) -> int:
     numbers = {name: parse_numbers(getattr(args, name), f"--{name.replace('_', '-')}",
                                    count=(1, 2) if name == "sigma" else None)
                for name in ("sigma", "theta_i", "phi_i")}
+    check_output(args.out, "--out", SCATTERED_SUFFIXES)
     try:
         n_theta, n_phi = (int(x) for x in args.bins.lower().split("x"))
     except ValueError:
         raise BRDFKitError(f"--bins takes NθxNφ such as 9x24, got {args.bins!r}") from None
+    if n_theta * n_phi > MAX_BINS:
+        raise BRDFKitError(f"--bins {args.bins}: at most {MAX_BINS:.0e} bins (Nθ·Nφ)")
     inc = np.radians([(t, p) for p in numbers["phi_i"] for t in numbers["theta_i"]])
     command = "brdfkit " + " ".join(sys.argv[1:]) if sys.argv[1:] else "brdfkit measure"
     m = measure_named(args.surface, args.material, args.base, args.back, numbers["sigma"],
@@ -495,6 +574,8 @@ def cmd_lobe(args) -> int:
     if args.show and not has_display():
         raise BRDFKitError("--show needs a display (DISPLAY or WAYLAND_DISPLAY is not set); "
                            "write a PNG with --out instead")
+    if args.out is not None:
+        check_output(args.out, "--out", {".png"})
     sources = _plot_sources(args)
     plot_lobe(sources, parse_direction(args.wi, "--wi"), bands=Bands.parse(args.bands),
               cosine=not args.no_cosine, channel=args.channel, out=args.out, show=args.show)
@@ -506,6 +587,7 @@ def cmd_lobe(args) -> int:
 def cmd_plot(args) -> int:
     from brdfkit import plots
 
+    plots.check_figure_path(args.out)
     bands, channel = Bands.parse(args.bands), args.channel
     theta_i = np.radians(_degrees_list(args.theta_i, "--theta-i"))
     phi_i = np.radians(args.phi_i)
@@ -568,6 +650,8 @@ def cmd_fetch(args) -> int:
     if args.list:
         print("\n".join(MERL_NAMES))
         return 0
+    if args.cache is not None:
+        check_directory(args.cache, "--cache")
     names = list(MERL_NAMES) if args.all else args.names
     if not names:
         raise BRDFKitError("fetch merl needs NAME..., --all or --list")
@@ -594,7 +678,7 @@ def _add_fit_options(p, model=True):
     p.add_argument("--optimizer", default="crs2+lbfgs", metavar="GLOBAL+LOCAL",
                    help="global stage crs2|direct-l|mlsl|isres|none, then local "
                         "bobyqa|neldermead|lbfgs (default crs2+lbfgs)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_seed(p)
     p.add_argument("--cutoff", type=float, default=80.0, metavar="DEG",
                    help="leave out samples with θi or θo above this (default 80 degrees)")
     _add_constraint_options(p)
@@ -651,6 +735,8 @@ def cmd_fit(args) -> int:
     from brdfkit.measured import read_table
     from brdfkit.models.registry import make_model
 
+    if args.out:
+        check_output(args.out, "--out", {".json"})
     model = make_model(args.model, parse_params(args.param))
     result = fit(model, read_table(args.table), progress=not args.json and sys.stderr.isatty(),
                  **_fit_options(args))
@@ -676,6 +762,10 @@ def cmd_fit_batch(args) -> int:
     else:
         print(f"{counts['pairs']} pairs: {counts['fitted']} fitted, {counts['skipped']} already "
               f"done, {counts['failed']} failed; results in {counts['database']}")
+    if counts["failed"]:
+        print(f"brdfkit: {counts['failed']} of {counts['pairs']} pairs failed; their errors "
+              f"are in {counts['csv']}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -703,16 +793,17 @@ def cmd_export(args) -> int:
     from brdfkit.fitting import FitResult
     from brdfkit.reports.export import REFUSE_ABOVE, export
 
-    to = ("mitsuba-dict" if args.to == "mitsuba" and args.out and args.out.suffix == ".json"
-          else args.to)  # a .json file gets Mitsuba's Python dictionary, else its XML
+    if args.out:
+        check_output(args.out, "--out", EXPORT_SUFFIXES[args.to])
+    # a .json file gets Mitsuba's Python dictionary, an .xml its XML
+    to = ("mitsuba-dict" if args.to == "mitsuba" and args.out
+          and args.out.suffix.lower() == ".json" else args.to)
     done = export(FitResult.load(args.fit), to)
     if not done.max_rel_error <= REFUSE_ABOVE and not args.approximate:
         raise BRDFKitError(f"export: the {args.to} material is off the fit by a max relative "
                            f"error of {done.max_rel_error:.3g} in f cos(theta_i) (above "
                            f"{REFUSE_ABOVE:g}); nothing written; --approximate writes it")
     if args.out:
-        from brdfkit.files import atomic_write
-
         with atomic_write(args.out, "w") as f:
             f.write(done.text)
     summary = {"out": str(args.out) if args.out else None, "exact": done.exact,
@@ -753,6 +844,41 @@ def parse_bounds(items) -> dict[str, tuple]:
     return out
 
 
+def _add_seed(p):
+    p.add_argument("--seed", type=_seed, default=0, metavar="N",
+                   help=f"random seed, an integer in [0, {MAX_SEED}] (default 0)")
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be an integer in [0, {MAX_SEED}], got {text!r}")
+    return value
+
+
+def _count(limit: int):
+    """An argparse type: a positive integer up to ``limit`` (refused before any work)."""
+    def count(text: str) -> int:
+        value = _positive_int(text)
+        if value > limit:
+            raise argparse.ArgumentTypeError(f"must be at most {limit}, got {text!r}")
+        return value
+    return count
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -773,6 +899,15 @@ def parse_direction(text: str, option: str) -> np.ndarray:
             raise BRDFKitError(f"{option} {text} is not a unit vector (length {length:.6g})")
         return numbers
     return directions_from_degrees(numbers[:1], numbers[1:], option)[0]
+
+
+def _reflectance(text: str, option: str) -> list[float]:
+    """A reflectance written as a number or r,g,b, each in [0, 1]."""
+    expected = "a reflectance: a number or r,g,b, each in [0, 1]"
+    numbers = parse_numbers(text, option, count=(1, 3), expected=expected)
+    if not all(0 <= v <= 1 for v in numbers):
+        raise BRDFKitError(f"{option} takes {expected}, got {text!r}")
+    return numbers
 
 
 def _eval_angles(args) -> np.ndarray:

@@ -313,8 +313,11 @@ class Parameters(Mapping):
                 names += [f"{p.spec.name}[{i}]" for i in range(p.size)]
         return names
 
-    def from_vector(self, x) -> Parameters:
-        """A copy with the varying values taken from an optimizer vector."""
+    def from_vector(self, x, check: bool = True) -> Parameters:
+        """A copy with the varying values taken from an optimizer vector. An entry that is
+        NaN or infinite, or a value outside its declared bounds (after a rounding's snap onto
+        one), is a BRDFKitError, as :meth:`ParameterSpec.coerce` makes it; ``check=False``
+        takes them as they are (the fitting objective probes values outside on purpose)."""
         x = np.asarray(x, dtype=np.float64)
         if x.size != sum(p.size for p in self.varying()):
             raise BRDFKitError(f"optimizer vector has {x.size} entries, expected "
@@ -324,7 +327,10 @@ class Parameters(Mapping):
         for p in self.varying():
             chunk = x[i:i + p.size]
             i += p.size
-            values = _snap(np.exp(chunk) if p.spec.log else chunk, p.spec.bounds)
+            with np.errstate(over="ignore"):
+                values = _snap(np.exp(chunk) if p.spec.log else chunk, p.spec.bounds)
+            if check:
+                p.spec._check_range(values)
             q = out._items[p.spec.name]
             # a spectrum keeps its kind (constant, RGB and its upsampling, grid)
             q.value = replace(p.value, values=tuple(float(v) for v in values)) \

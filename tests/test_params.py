@@ -122,6 +122,22 @@ def test_material_and_scalar_spectra_in_vectors():
     assert q["f0"].material == "Au"
 
 
+def test_from_vector_checks_bounds_and_nan():
+    p = Parameters([ALBEDO, EXPONENT])  # entries: albedo, log n
+    with pytest.raises(BRDFKitError, match="albedo = 1.5 is outside its bounds"):
+        p.from_vector([1.5, math.log(20.0)])
+    with pytest.raises(BRDFKitError, match="n = 0.001 is outside its bounds"):
+        p.from_vector([0.5, math.log(1e-3)])
+    with pytest.raises(BRDFKitError, match="parameter albedo must be finite"):
+        p.from_vector([math.nan, 0.0])
+    with pytest.raises(BRDFKitError, match="parameter n must be finite"):
+        p.from_vector([0.5, 1e4])  # exp overflows
+    # a rounding past a bound is put on it: exp(log(1e6)) is 1e6 (1 + 1e-16)
+    assert p.from_vector([1.0, math.log(1e6)])["n"] == 1e6
+    # the fitting objective probes outside on purpose
+    assert p.from_vector([2.0, 0.0], check=False)["albedo"].values == (2.0,)
+
+
 def test_from_vector_keeps_the_kind_of_spectrum():
     grid = {"wavelengths": [400.0, 500.0, 600.0, 700.0], "values": [0.1, 0.2, 0.3, 0.4]}
     p = Parameters([ALBEDO, F0], {"albedo": grid,

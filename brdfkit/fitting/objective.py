@@ -171,10 +171,10 @@ class Objective:
         values with the linear parameters' own put in as ``from_vector`` makes them, where
         no tie reads a linear parameter (the same dict, for a fraction of the cost)."""
         if not self._substitute:
-            return dict(self.params.from_vector(x).items())
+            return dict(self.params.from_vector(x, check=False).items())
         key = self._at(x, self.linear, 0.0).tobytes()
         if self._raw_base[0] != key:
-            self._raw_base = (key, dict(self.params.from_vector(x).items()))
+            self._raw_base = (key, dict(self.params.from_vector(x, check=False).items()))
             return dict(self._raw_base[1])
         raw = dict(self._raw_base[1])
         for lp in self.linear:

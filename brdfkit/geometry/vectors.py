@@ -44,14 +44,17 @@ def spherical_to_cartesian(theta, phi) -> np.ndarray:
 def directions_from_degrees(theta, phi, what: str = "directions") -> np.ndarray:
     """Unit vectors from polar angles θ in [0°, 180°] and azimuths φ, in degrees (a file's
     or a user's angles). Raises BRDFKitError, naming ``what``, for the first θ outside
-    [0, 180] or φ that is not finite."""
+    [0, 180] or φ that is not finite. θ = 90° gives z = 0 exactly (cos 90° rounds to
+    6e-17, which would put the direction above the horizon, where f is not 0)."""
     theta, phi = np.broadcast_arrays(np.asarray(theta, float), np.asarray(phi, float))
     bad = ~(np.isfinite(phi) & (theta >= 0) & (theta <= 180))
     if bad.any():
         i = np.unravel_index(np.argmax(bad), bad.shape)
         raise BRDFKitError(f"{what}: θ must be in [0, 180] degrees and φ finite; "
                            f"got θ={theta[i]:g}, φ={phi[i]:g}")
-    return spherical_to_cartesian(np.radians(theta), np.radians(phi))
+    w = spherical_to_cartesian(np.radians(theta), np.radians(phi))
+    w[..., 2] = np.where(theta == 90, 0.0, w[..., 2])
+    return w
 
 
 def cartesian_to_spherical(w) -> tuple[np.ndarray, np.ndarray]:

@@ -8,10 +8,11 @@ returns ``(fig, ax)``; plots use only the BRDF protocol.
 """
 
 from brdfkit.plots.albedo import albedo_plot, albedo_values
-from brdfkit.plots.common import channel_values, save_figure
+from brdfkit.plots.common import channel_values, check_figure_path, save_figure
 from brdfkit.plots.maps import halfdiff_image, halfdiff_map
 from brdfkit.plots.slices import polar_plot, slice_plot, slice_values
 from brdfkit.plots.sweeps import sweep_grid
 
-__all__ = ["albedo_plot", "albedo_values", "channel_values", "halfdiff_image", "halfdiff_map",
-           "polar_plot", "save_figure", "slice_plot", "slice_values", "sweep_grid"]
+__all__ = ["albedo_plot", "albedo_values", "channel_values", "check_figure_path",
+           "halfdiff_image", "halfdiff_map", "polar_plot", "save_figure", "slice_plot",
+           "slice_values", "sweep_grid"]

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
-from brdfkit.files import atomic_write
+from brdfkit.files import atomic_write, check_output
 from brdfkit.geometry.vectors import spherical_to_cartesian
 from brdfkit.spectral.bands import Bands
 from brdfkit.spectral.colorimetry import linear_srgb_to_xyz, spectrum_to_xyz
@@ -106,9 +106,19 @@ def new_figure(figsize=(6.4, 4.8), **subplots):
     return fig, fig.subplots(**subplots)
 
 
+def check_figure_path(path) -> Path:
+    """``path`` as a Path, once a figure can be written there: a suffix that matplotlib
+    writes without a TeX installation (all but .pgf; none is PNG), in a writable directory
+    (brdfkit.files.check_output); checked before a figure is drawn."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    known = {f".{s}" for s in FigureCanvasBase.get_supported_filetypes()} - {".pgf"}
+    return check_output(path, "a figure", known | {""})
+
+
 def save_figure(fig, path, dpi: int = 120) -> Path:
     """Write a matplotlib figure to ``path`` (format from the suffix), atomically."""
-    path = Path(path)
+    path = check_figure_path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
     with atomic_write(path) as f:
         fig.savefig(f, format=fmt, dpi=dpi, bbox_inches="tight")

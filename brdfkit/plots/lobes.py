@@ -23,7 +23,7 @@ import os
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
-from brdfkit.files import atomic_write
+from brdfkit.files import atomic_write, check_output
 from brdfkit.geometry.vectors import NORMAL, reflect, spherical_to_cartesian
 from brdfkit.plots.common import as_sources, channel_name, channel_values, labels_for, value_label
 from brdfkit.spectral.bands import Bands
@@ -88,6 +88,8 @@ def plot_lobe(sources, wi, bands: Bands | str = "rgb", cosine: bool = True,
                            "set); write a PNG (out) instead")
     if out is None and not show:
         raise BRDFKitError("nothing to do: give an output PNG (out) or show=True")
+    if out is not None:
+        check_output(out, "the lobe image", {".png"})
     labels = labels_for(sources, labels)
     bands = Bands.parse(bands)
     wi = np.asarray(wi, float)

@@ -38,8 +38,10 @@ import numpy as np
 from brdfkit.errors import BRDFKitError
 from brdfkit.fitting import LOSS_NAMES, fit
 from brdfkit.fitting.cache import FitCache
+from brdfkit.fitting.losses import get_loss
 from brdfkit.fitting.score import score
 from brdfkit.fitting.setup import options_for
+from brdfkit.interrupts import reraise_interrupt
 from brdfkit.models.registry import REGISTRY, make_model, model_names
 from brdfkit.reports.verdicts import NO_FIT_RELATIVE_RMSE, family, fit_verdict, verdicts
 
@@ -94,6 +96,17 @@ def check_specs(specs) -> list[str]:
     return specs
 
 
+def check_losses(losses) -> list[str]:
+    """The losses, each read once (:func:`brdfkit.fitting.losses.get_loss`), so that an
+    unknown one fails before any work starts instead of failing every fit."""
+    losses = list(dict.fromkeys(losses))
+    if not losses:
+        raise BRDFKitError("compare needs at least one loss")
+    for loss in losses:
+        get_loss(loss)
+    return losses
+
+
 def check_rank(rank: str) -> None:
     """A clear error unless ``rank`` is one of :data:`RANKS`."""
     if rank not in RANKS:
@@ -143,6 +156,7 @@ def fit_record(spec: str, table, loss: str, seed: int, cache: FitCache | None,
             model = make_model(spec)
             result = fit(model, table, loss=loss, seed=seed, **options_for(model, fit_options))
         except Exception as e:  # a model that raises is reported, not fatal
+            reraise_interrupt(e)
             return {"spec": spec, "loss": loss, "status": "error",
                     "error": f"{type(e).__name__}: {e}",
                     "traceback": traceback.format_exc(limit=3), "family": family(spec)}, None
@@ -160,6 +174,7 @@ def fit_record(spec: str, table, loss: str, seed: int, cache: FitCache | None,
             try:
                 checks = verdicts(result.model, seed=seed)
             except Exception as e:
+                reraise_interrupt(e)
                 checks = {"error": f"{type(e).__name__}: {e}"}
             checks["time_s"] = time.perf_counter() - t0
             if cache and "error" not in checks:

@@ -26,11 +26,12 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from contextlib import nullcontext
+from contextlib import contextmanager, nullcontext
 from importlib import resources
 from multiprocessing import get_context
 from pathlib import Path
@@ -39,14 +40,16 @@ import numpy as np
 
 from brdfkit import __version__
 from brdfkit.errors import BRDFKitError
-from brdfkit.files import atomic_write
+from brdfkit.files import atomic_write, check_directory
 from brdfkit.fitting.cache import FitCache, table_hash
+from brdfkit.interrupts import reraise_interrupt
 from brdfkit.measured import FORMATS, read_table
 from brdfkit.parallel import share_cores
 from brdfkit.reports import figures as fig
 from brdfkit.reports.compare import (
     DEFAULT_MODELS,
     DEFAULT_RANK,
+    check_losses,
     check_rank,
     check_specs,
     compare_table,
@@ -178,6 +181,7 @@ def make_figures(report: dict, table, results: dict, out: Path, log=print) -> di
             draw(out / name)
             files[key] = name
         except Exception as e:  # a figure that cannot be drawn is noted, not fatal
+            reraise_interrupt(e)
             report.setdefault("figure_errors", {})[key] = f"{type(e).__name__}: {e}"
             log(f"figure {key} failed: {type(e).__name__}: {e}")
         report.setdefault("figure_times_s", {})[key] = time.perf_counter() - t0
@@ -251,12 +255,14 @@ def run_compare(tables=None, out=None, specs=DEFAULT_MODELS, losses=("ngan",), s
         raise BRDFKitError("two tables share a file name; each sub-report is named after its "
                            "table: rename one")
     specs = check_specs(specs)
+    losses = check_losses(losses)
     if out is None:
         out = Path("reports") / (names[0] if len(tables) == 1
                                  else "measurements" if shipped else "compare")
-    out = Path(out)
+    out = check_directory(out, "the report directory")
     single = len(tables) == 1
-    dirs = [out if single else out / t.stem for t in tables]
+    dirs = [out if single else check_directory(out / t.stem, "a sub-report's directory")
+            for t in tables]
     report_args = (specs, losses, seed, None, figures, command, rank, fit_options)
     made = (prefit(tables, dirs, specs, losses, seed, fit_options, workers, progress,
                    report_args) if workers > 1 else {})
@@ -298,39 +304,83 @@ def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
     reports = {}
     bar = _progress_bar() if progress else nullcontext(None)
     with bar as p, ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
-                                       initializer=share_cores, initargs=(workers,)) as pool:
+                                       initializer=_worker_start,
+                                       initargs=(workers, os.getpid())) as pool:
         total = len(fits) + (len(tables) if report_args is not None else 0)
         task = p.add_task(f"fitting on {workers} processes", total=total) if p else None
         running = {}
 
         def submit():
-            while len(running) < workers and (ready or fits):
-                if ready:
-                    i = ready.popleft()
-                    fut = pool.submit(report_table, tables[i], dirs[i], *report_args)
-                    running[fut] = (i, None)
-                else:
-                    i, job = fits.popleft()
-                    running[pool.submit(_prefit_one, *job, seed, fit_options)] = (i, job)
+            with _sigint_held():  # a worker it starts holds SIGINT until it ignores it
+                while len(running) < workers and (ready or fits):
+                    if ready:
+                        i = ready.popleft()
+                        fut = pool.submit(report_table, tables[i], dirs[i], *report_args)
+                        running[fut] = (i, None)
+                    else:
+                        i, job = fits.popleft()
+                        running[pool.submit(_prefit_one, *job, seed, fit_options)] = (i, job)
 
-        submit()
-        while running:
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for fut in done:
-                i, job = running.pop(fut)
-                if job is None:
-                    reports[i] = fut.result()
-                    text = f"{Path(tables[i]).stem}: report done"
-                else:
-                    status = fut.result()
-                    left[i] -= 1
-                    if left[i] == 0 and report_args is not None:
-                        ready.append(i)
-                    text = f"{Path(job[0]).stem}: {job[2]} ({job[3]}) {status}"
-                if p is not None:
-                    p.update(task, advance=1, description=text)
+        try:
             submit()
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    i, job = running.pop(fut)
+                    if job is None:
+                        reports[i] = fut.result()
+                        text = f"{Path(tables[i]).stem}: report done"
+                    else:
+                        status = fut.result()
+                        left[i] -= 1
+                        if left[i] == 0 and report_args is not None:
+                            ready.append(i)
+                        text = f"{Path(job[0]).stem}: {job[2]} ({job[3]}) {status}"
+                    if p is not None:
+                        p.update(task, advance=1, description=text)
+                submit()
+        except BaseException:  # an interrupt, or a job's error: stop now, not after the jobs
+            _stop_workers(pool)
+            raise
     return reports
+
+
+def _worker_start(workers: int, parent: int) -> None:
+    """A :func:`prefit` process: it dies with its parent (even a SIGKILLed one), takes its
+    share of the cores, and ignores SIGINT (Ctrl-C reaches the whole process group; the
+    parent alone stops, and ends the workers). It was started with SIGINT blocked
+    (:func:`_sigint_held`), so that a Ctrl-C while it imports prints no traceback."""
+    from brdfkit.fitting.batch import die_with_parent
+
+    die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a pending one is dropped
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    share_cores(workers)
+
+
+@contextmanager
+def _sigint_held():
+    """SIGINT blocked on this thread inside (POSIX; elsewhere nothing changes): a process
+    started here inherits the block; one that arrives meanwhile waits, and is handled on
+    the way out (or by another thread), never lost."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+def _stop_workers(pool) -> None:
+    """Cancel the jobs not started and end the running ones at once (the executor's own
+    shutdown waits for them; Python 3.14's ``terminate_workers`` does this)."""
+    processes = list((pool._processes or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
 
 
 def _prefit_one(table_path: str, fits_dir: str, spec: str, loss: str, seed: int,

@@ -6,14 +6,18 @@ a grid of wavelengths in nm.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
-from brdfkit.numbers import parse_numbers
+from brdfkit.numbers import numbers_or_none
 
 RGB_LABELS = ("R", "G", "B")
+MAX_BANDS = 10_000
+"""The most wavelengths a grid may have (refused before anything is allocated): 1 nm
+steps over 380-780 nm are 401; 10^4 keeps one band of a 10^6-pair evaluation at 80 GB."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +37,8 @@ class Bands:
         nm = np.atleast_1d(np.asarray(nm, dtype=np.float64))
         if nm.ndim != 1 or nm.size == 0:
             raise BRDFKitError("wavelengths must be a non-empty 1-D list of nm")
+        if nm.size > MAX_BANDS:
+            raise BRDFKitError(f"{nm.size} wavelengths; at most {MAX_BANDS} are allowed")
         if not np.all(np.isfinite(nm)) or np.any(nm <= 0):
             raise BRDFKitError("wavelengths must be finite and positive (nm)")
         if np.any(np.diff(nm) <= 0):
@@ -47,19 +53,30 @@ class Bands:
         text = str(text).strip().lower()
         if text == "rgb":
             return cls.rgb()
-        try:  # a bad list, or one that wavelengths() refuses: the same one line
-            if ":" in text:
-                start, stop, step = parse_numbers(text, "bands", count=3, sep=":")
-                if step <= 0 or stop < start:
-                    raise ValueError
-                count = int(np.floor((stop - start) / step + 1e-9)) + 1
-                return cls.wavelengths(start + step * np.arange(count))
-            return cls.wavelengths(parse_numbers(text, "bands"))
-        except ValueError:
-            raise BRDFKitError(
-                f"bands must be 'rgb', START:STOP:STEP in nm (e.g. 380:780:5) or a list "
-                f"of nm, got {text!r}"
-            ) from None
+        usage = ("bands must be 'rgb', START:STOP:STEP in nm (e.g. 380:780:5) or a list of "
+                 f"nm, got {text!r}")
+        if ":" in text:
+            numbers = numbers_or_none(text, sep=":")
+            if numbers is None or len(numbers) != 3:
+                raise BRDFKitError(usage)
+            start, stop, step = numbers
+            if not all(map(math.isfinite, numbers)):
+                raise BRDFKitError(f"{usage}: START, STOP and STEP must be finite")
+            if step <= 0 or stop < start:
+                raise BRDFKitError(f"{usage}: STEP must be positive and STOP >= START")
+            span = (stop - start) / step + 1e-9  # inf where the division overflows
+            if not span < MAX_BANDS:
+                raise BRDFKitError(f"{usage}: that is {span + 1:.6g} wavelengths; at most "
+                                   f"{MAX_BANDS} are allowed")
+            numbers = start + step * np.arange(math.floor(span) + 1)
+        else:
+            numbers = numbers_or_none(text)
+            if numbers is None:
+                raise BRDFKitError(usage)
+        try:
+            return cls.wavelengths(numbers)
+        except BRDFKitError as e:
+            raise BRDFKitError(f"{usage}: {e}") from None
 
     @property
     def is_rgb(self) -> bool:
