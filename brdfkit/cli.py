@@ -308,6 +308,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the image to write (format from the suffix)")
     p.set_defaults(run=cmd_plot)
 
+    p = sub.add_parser("explore", help="explore SOURCEs in the browser: sliders for every "
+                                       "parameter and the incidence, live lobe, slice, "
+                                       "sphere and albedo")
+    p.add_argument("sources", metavar="SOURCE", nargs="+",
+                   help="model specs, tables or fit files (several overlay)")
+    p.add_argument("-p", "--param", action="append", default=[], metavar="[K.]NAME=VALUE",
+                   help="a starting parameter value, for every source that has it, or for "
+                        "source K only (counting from 1) as K.NAME=VALUE (repeatable)")
+    p.add_argument("--port", type=int, default=0, metavar="N",
+                   help="the local port to serve on (default: a free one, printed)")
+    p.add_argument("--theta-i", type=_finite_float, default=30.0, metavar="θi",
+                   help="the starting incidence in degrees (default 30)")
+    p.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    p.set_defaults(run=cmd_explore)
+
     p = sub.add_parser("render", help="render SOURCEs on spheres: local, direct or global "
                                       "illumination (.png, .exr, .npy)")
     p.add_argument("sources", metavar="SOURCE", nargs="+",
@@ -496,6 +511,16 @@ def cmd_info(args) -> int:
         table.add_row(key, json.dumps(value) if isinstance(value, dict) else str(value))
     _print(table)
     return 0
+
+
+def cmd_explore(args) -> int:
+    """Serve until Ctrl-C, which ends the session normally (exit 0: nothing is written)."""
+    from brdfkit.explore import explore_main
+
+    if not 0 <= args.port <= 65535:
+        raise BRDFKitError(f"--port must be 0 to 65535, got {args.port}")
+    return explore_main(args.sources, parse_params(args.param), args.port,
+                        open_browser=not args.no_browser, theta_deg=args.theta_i)
 
 
 def cmd_render(args) -> int:

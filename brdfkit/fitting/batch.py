@@ -57,6 +57,7 @@ from pathlib import Path
 from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write
 from brdfkit.fitting.cache import FitCache, table_hash
+from brdfkit.interrupts import reraise_interrupt
 from brdfkit.parallel import share_cores
 
 DB_NAME = "results.sqlite"
@@ -99,7 +100,8 @@ def fit_pair(table_path: str, spec: str, options: dict) -> dict:
         return {"fit": result.to_dict()}
     except BRDFKitError as e:
         return {"error": str(e)}
-    except Exception as e:  # recorded as the pair's failure, the batch goes on
+    except Exception as e:  # recorded as the pair's failure, the batch goes on, unless it
+        reraise_interrupt(e)  # stands for an interrupt (nlopt wraps one in SystemError)
         return {"error": f"{type(e).__name__}: {e}"}
 
 
@@ -126,8 +128,10 @@ def die_with_parent(parent: int, poll_s: float = PARENT_POLL_S) -> None:
 
 
 def _worker_start(size: int, parent: int) -> None:
-    """The initializer of a local worker: die with the parent, take a share of the cores."""
+    """The initializer of a local worker: die with the parent, leave Ctrl-C to it (the
+    parent ends the workers on an interrupt), take a share of the cores."""
     die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     share_cores(size)
 
 

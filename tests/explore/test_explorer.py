@@ -259,3 +259,16 @@ def test_albedo_curves_match_an_independent_quadrature():
     for k in (0, 10):
         theta_i = views.ALBEDO_THETA[k]
         assert ggx_line.get_ydata()[k] == pytest.approx(_albedo_gauss(ggx, theta_i), abs=1e-3)
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["explore", "nope", "--no-browser"], "unknown model 'nope'"),
+    (["explore", "ggx", "--port", "70000", "--no-browser"], "--port must be 0 to 65535"),
+    (["explore", "ggx", "-p", "3.alpha=0.2", "--no-browser"], "3"),
+])
+def test_cli_refuses_bad_input_before_serving(capsys, argv, message):
+    from brdfkit.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
