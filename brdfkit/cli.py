@@ -550,7 +550,9 @@ def cmd_render(args) -> int:
 
 def cmd_convert(args) -> int:
     from brdfkit.measured import read_table, write_table
+    from brdfkit.measured.formats import writable_format
 
+    writable_format(args.output)
     check_output(args.output, "the output table", WRITTEN_SUFFIXES)
     table = read_table(args.input, param_out=args.param_out)
     table.metadata["converted_from"] = args.input.name

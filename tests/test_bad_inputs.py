@@ -196,6 +196,10 @@ CASES = [
     (("plot", "sweep", "lambert", "--vary", "albedo", *OUT["png"]), "--vary, albedo"),
     (("plot", "sweep", "lambert", "--vary", "albedo=5,6", *OUT["png"]), "albedo, bounds"),
     # render
+    # explore (refused before anything is served)
+    (("explore", "nosuchmodel", "--no-browser"), "nosuchmodel"),
+    (("explore", "lambert", "--port", "70000", "--no-browser"), "--port"),
+    (("explore", "lambert", "-p", "foo=1", "--no-browser"), "foo"),
     (("render", "lambert"), "--out"),
     (("render", "nosuchmodel", *OUT["png"]), "nosuchmodel"),
     ((*RENDER, "--seed", "-1", *OUT["png"]), "--seed, -1"),

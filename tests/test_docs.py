@@ -1,7 +1,7 @@
 """The API reference and user guide build with Sphinx, warnings as errors (issue 18):
-``python -m sphinx -W -b html docs docs/_build``, here on a copy of docs/ and the README."""
+``python -m sphinx -W -b html docs docs/_build``, here into a temporary directory (the
+autosummary pages land in docs/api/, which git ignores)."""
 
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,11 +16,8 @@ def test_sphinx_builds_without_warnings(tmp_path):
     pytest.importorskip("sphinx")
     pytest.importorskip("numpydoc")
     pytest.importorskip("myst_parser")
-    shutil.copytree(ROOT / "docs", tmp_path / "docs", ignore=shutil.ignore_patterns("_build",
-                                                                                    "api"))
-    shutil.copy(ROOT / "README.md", tmp_path / "README.md")
     run = subprocess.run([sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html",
-                          str(tmp_path / "docs"), str(tmp_path / "html")],
+                          str(ROOT / "docs"), str(tmp_path / "html")],
                          capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr[-3000:]
     page = (tmp_path / "html" / "api" / "brdfkit.models.ashikhmin_shirley.html").read_text()

@@ -65,11 +65,17 @@ def read_table(path, param_out: str | None = None) -> MeasuredBRDF:
     return read_alta(path, param_out=param_out)
 
 
-def write_table(table: MeasuredBRDF, path) -> None:
-    """Write ``table`` in the format the suffix of ``path`` names (atomically)."""
+def writable_format(path) -> Format:
+    """The format ``path``'s suffix names, refused where brdfkit cannot write it."""
     fmt = format_of(path)
     if fmt.write is None:
         raise BRDFKitError(f"{path}: brdfkit reads {fmt.name} tables but cannot write them")
+    return fmt
+
+
+def write_table(table: MeasuredBRDF, path) -> None:
+    """Write ``table`` in the format the suffix of ``path`` names (atomically)."""
+    fmt = writable_format(path)
     if not isinstance(table, MeasuredBRDF):  # a table without samples (RGL): its grid sampling
         table = table.sampled()
     fmt.write(table, Path(path))
