@@ -154,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="mirror, conductor:NAME|N,K, dielectric:ETA or lambert:ALBEDO")
     p.add_argument("--base", metavar="SPEC", help="a substrate plane under the surface "
                    "(beads: the binder, default lambert:0.5)")
-    p.add_argument("--base-depth", type=_finite_float, default=0.5,
+    p.add_argument("--base-depth", type=_nonnegative_float, default=0.5,
                    help="substrate depth below the lowest point (default 0.5)")
     p.add_argument("--back", default="conductor:Al", metavar="SPEC",
                    help="beads: the coat behind the beads (default conductor:Al)")
@@ -903,6 +903,13 @@ def _finite_float(text: str) -> float:
         value = float("nan")
     if not np.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def _nonnegative_float(text: str) -> float:
+    value = _finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text!r}")
     return value
 
 

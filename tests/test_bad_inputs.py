@@ -196,6 +196,8 @@ CASES = [
     (("plot", "sweep", "lambert", "--vary", "albedo", *OUT["png"]), "--vary, albedo"),
     (("plot", "sweep", "lambert", "--vary", "albedo=5,6", *OUT["png"]), "albedo, bounds"),
     # render
+    (("measure", "gaussian", "--base", "lambert:0.5", "--base-depth", "-1",
+      "--out", "{d}/out.csv"), "--base-depth"),
     # explore (refused before anything is served)
     (("explore", "nosuchmodel", "--no-browser"), "nosuchmodel"),
     (("explore", "lambert", "--port", "70000", "--no-browser"), "--port"),

@@ -64,6 +64,7 @@ from brdfkit.fitting.score import losses_of
 from brdfkit.fitting.setup import prepare
 from brdfkit.fitting.stats import fit_statistics, fitted_entries
 from brdfkit.fitting.uncertainty import bound_warnings, standard_errors
+from brdfkit.interrupts import reraise_interrupt
 from brdfkit.measured.formats import read_table
 from brdfkit.models.registry import make_model
 from brdfkit.spectral.quantity import Spectrum, as_spectrum
@@ -319,6 +320,15 @@ def _nlopt(algorithm, f, start, lo, hi, maxeval, seed, ftol):
         z, code = start, nlopt.ROUNDOFF_LIMITED
     except (RuntimeError, getattr(nlopt, "runtime_error", RuntimeError)):  # nlopt.FAILURE
         z, code = start, nlopt.FAILURE
+    except SystemError as e:  # CRS2 wraps what the objective raised (in a chain of
+        reraise_interrupt(e)  # SystemErrors, one per call it made after): raise that
+        cause, seen = e, set()
+        while cause is not None and id(cause) not in seen:
+            if isinstance(cause, BRDFKitError):
+                raise cause from None
+            seen.add(id(cause))
+            cause = cause.__cause__ or cause.__context__
+        raise
     z = np.asarray(z) if np.all(np.isfinite(z)) else start
     return z, _RESULTS.get(code, f"nlopt result {code}")
 
