@@ -92,13 +92,19 @@ def _default_mode(path: Path) -> int:
     return 0o666 & ~umask
 
 
-def tables_dir(cache=None) -> Path:
-    """``cache`` or $BRDFKIT_CACHE_DIR or platformdirs' user cache of brdfkit, + tables/:
-    where tables computed at first use are kept (Kulla-Conty albedos, He's series)."""
+def cache_root(cache=None) -> Path:
+    """``cache`` or $BRDFKIT_CACHE_DIR or platformdirs' user cache of brdfkit: where
+    brdfkit keeps what it computes or fetches once (never inside the installed package)."""
     if cache is None:
         cache = os.environ.get("BRDFKIT_CACHE_DIR")
     if cache is None:
         import platformdirs
 
         cache = platformdirs.user_cache_dir("brdfkit")
-    return Path(cache) / "tables"
+    return Path(cache)
+
+
+def tables_dir(cache=None) -> Path:
+    """:func:`cache_root` + tables/: where tables computed at first use are kept
+    (Kulla-Conty albedos, He's series)."""
+    return cache_root(cache) / "tables"

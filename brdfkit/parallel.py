@@ -15,7 +15,9 @@ written once.
   thread unless it is alone, so that the workers never run more threads than cores.
 - Kernels may ask for the fast-math flags in :data:`FAST_MATH`, never more.
 
-numba is imported on the first compile, never by ``import brdfkit``.
+numba is imported on the first compile, never by ``import brdfkit``; its on-disk cache
+goes to brdfkit's user cache (``NUMBA_CACHE_DIR`` = :func:`brdfkit.files.cache_root`/numba,
+unless set), never into the installed package's ``__pycache__``.
 """
 
 from __future__ import annotations
@@ -54,6 +56,10 @@ def _numba():
     the thread pool's library loads)."""
     for name, value in THREAD_ENVIRONMENT.items():
         os.environ.setdefault(name, value)
+    if "numba" not in sys.modules:  # numba reads its cache directory once, at import
+        from brdfkit.files import cache_root
+
+        os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_root() / "numba"))
     import numba
 
     return numba

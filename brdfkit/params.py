@@ -164,8 +164,13 @@ class Parameter:
 class Parameters(Mapping):
     """An ordered set of parameter values checked against their specs."""
 
-    def __init__(self, specs: Iterable[ParameterSpec], values: Mapping | None = None):
+    def __init__(self, specs: Iterable[ParameterSpec], values: Mapping | None = None,
+                 aliases=None):
+        """``aliases(name) -> names``: the parameters a name that is not one of the specs
+        stands for (a model's ``alpha`` for ``alpha_u`` and ``alpha_v``), so that
+        ``params["alpha"] = 0.3`` sets both and ``params["alpha"]`` reads the first."""
         self._items: dict[str, Parameter] = {}
+        self._aliases = aliases
         for spec in specs:
             self._items[spec.name] = Parameter(spec, spec.coerce(spec.default),
                                                vary=spec.vary and not spec.categorical,
@@ -187,8 +192,14 @@ class Parameters(Mapping):
         return name in self._items
 
     def __setitem__(self, name, value):
-        p = self.parameter(name)
-        p.value = p.spec.coerce(value)
+        for target in self._targets(name):
+            p = self.parameter(target)
+            p.value = p.spec.coerce(value)
+
+    def _targets(self, name) -> tuple:
+        if name in self._items or self._aliases is None:
+            return (name,)
+        return tuple(self._aliases(name)) or (name,)
 
     def set(self, name: str, **changes) -> Parameters:
         """``parameter(name).set(**changes)``, then the ties are checked and applied; on an
@@ -207,7 +218,7 @@ class Parameters(Mapping):
 
     def parameter(self, name: str) -> Parameter:
         try:
-            return self._items[name]
+            return self._items[self._targets(name)[0]]
         except KeyError:
             known = ", ".join(self._items) or "none"
             raise BRDFKitError(f"unknown parameter {name!r}; known: {known}") from None
@@ -217,7 +228,7 @@ class Parameters(Mapping):
         return [p.spec for p in self._items.values()]
 
     def copy(self) -> Parameters:
-        other = Parameters(self.specs)
+        other = Parameters(self.specs, aliases=self._aliases)
         for name, p in self._items.items():
             q = other._items[name]
             q.value, q.vary, q.bounds, q.stderr, q.expr = (p.value, p.vary, p.bounds,

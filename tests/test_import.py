@@ -47,3 +47,16 @@ def test_fit_takes_a_spec_string_and_a_table_path():
     np.testing.assert_allclose(result.loss_value, same.loss_value, rtol=1e-9)
     with pytest.raises(brdfkit.BRDFKitError, match="model spec string"):
         brdfkit.fit(3, table)
+
+
+def test_numba_cache_goes_to_the_user_cache(tmp_path):
+    """Compiled kernels are cached under brdfkit's cache directory (BRDFKIT_CACHE_DIR
+    here), not in the installed package's __pycache__."""
+    import os
+
+    code = ("import numpy as np; from brdfkit.models import make_model; "
+            "make_model('lambert').eval(np.array([[0, 0, 1.0]]), np.array([[0, 0, 1.0]]))")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["BRDFKIT_CACHE_DIR"] = str(tmp_path)
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300)
+    assert list((tmp_path / "numba").rglob("*.nbi"))

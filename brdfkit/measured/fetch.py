@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from brdfkit.errors import BRDFKitError
-from brdfkit.files import atomic_write
+from brdfkit.files import atomic_write, cache_root
 from brdfkit.measured.merl import DIMS, HEADER_BYTES, LICENSE, _check_size
 
 MERL_URL = "https://people.csail.mit.edu/wojciech/BRDFDatabase/brdfs/"
@@ -57,13 +57,7 @@ yellow-paint yellow-phenolic yellow-plastic
 
 def cache_dir(cache: str | os.PathLike | None = None) -> Path:
     """Where fetched MERL files live (see the module doc)."""
-    if cache is None:
-        cache = os.environ.get("BRDFKIT_CACHE_DIR")
-    if cache is None:
-        import platformdirs
-
-        cache = platformdirs.user_cache_dir("brdfkit")
-    return Path(cache) / "merl"
+    return cache_root(cache) / "merl"
 
 
 def fetch_merl(name: str, base_url: str | None = None, cache: str | os.PathLike | None = None,

@@ -99,8 +99,13 @@ class BRDFModel:
         return next(i for i, k in enumerate(cls.__mro__) if name in vars(k))
 
     def __init__(self, params: Mapping | None = None, **values):
-        self.params = Parameters(self.specs())
+        self.params = Parameters(self.specs(), aliases=self._alias_names)
         self.set(dict(params or {}, **values))
+
+    def _alias_names(self, name: str) -> tuple[str, ...]:
+        """The parameters ``name`` stands for (its alias targets, canonical)."""
+        targets = tuple(self.canonical_name(t) for t in self.alias_targets(name))
+        return () if targets == (name,) else targets
 
     def specs(self) -> list[ParameterSpec]:
         """This instance's parameter declarations (the class's, unless it builds them)."""

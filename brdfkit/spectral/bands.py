@@ -46,10 +46,22 @@ class Bands:
         return cls("spectral", tuple(float(x) for x in nm))
 
     @classmethod
-    def parse(cls, text: str | Bands) -> Bands:
-        """``rgb``, ``START:STOP:STEP`` (nm, STOP included), or ``550`` / ``450,550,650``."""
+    def parse(cls, text) -> Bands:
+        """``rgb``, ``START:STOP:STEP`` (nm, STOP included), or ``550`` / ``450,550,650``;
+        also a sequence or array of wavelengths in nm, or a ``colour.SpectralShape``."""
         if isinstance(text, Bands):
             return text
+        if all(hasattr(text, a) for a in ("start", "end", "interval")):  # SpectralShape
+            text = f"{text.start}:{text.end}:{text.interval}"
+        elif isinstance(text, list | tuple | np.ndarray):
+            values = np.asarray(text)
+            if values.ndim != 1 or values.dtype.kind not in "iuf":
+                raise BRDFKitError(f"bands as a sequence must be wavelengths in nm, got "
+                                   f"{text!r}")
+            if len(values) > MAX_BANDS:
+                raise BRDFKitError(f"at most {MAX_BANDS} wavelengths are allowed, got "
+                                   f"{len(values)}")
+            return cls.wavelengths(values.astype(np.float64))
         text = str(text).strip().lower()
         if text == "rgb":
             return cls.rgb()

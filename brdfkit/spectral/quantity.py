@@ -128,8 +128,8 @@ def _resolve(s: Spectrum, bands: Bands) -> np.ndarray:
     if bands.is_rgb:
         if s.kind == "rgb":
             return np.asarray(s.values)
-        on_grid = _resolve(s, PROJECTION_BANDS)
-        return to_linear_srgb(on_grid, PROJECTION_BANDS, "D65")
+        grid = _projection_grid(s)
+        return to_linear_srgb(_resolve(s, grid), grid, "D65")
     nm = bands.wavelengths_nm
     if s.kind == "rgb":
         return _upsample(s.values, s.upsampling, nm)
@@ -139,6 +139,22 @@ def _resolve(s: Spectrum, bands: Bands) -> np.ndarray:
             f"bands {nm[0]:g}-{nm[-1]:g} nm reach outside the spectrum's {lo:g}-{hi:g} nm"
         )
     return np.interp(nm, s.nm, s.values)
+
+
+def _projection_grid(s: Spectrum) -> Bands:
+    """The part of :data:`PROJECTION_BANDS` a sampled spectrum covers: the whole grid, or
+    (a spectrum on colour's default 360-780 nm, say) the part within its range, which must
+    hold 380-780 nm, where the CIE 1931 functions carry all but ~1e-4 of Y."""
+    if s.kind != "grid":
+        return PROJECTION_BANDS
+    nm = PROJECTION_BANDS.wavelengths_nm
+    inside = nm[(nm >= s.nm[0] - 1e-9) & (nm <= s.nm[-1] + 1e-9)]
+    if len(inside) == len(nm):
+        return PROJECTION_BANDS
+    if not len(inside) or inside[0] > 380 or inside[-1] < 780:
+        raise BRDFKitError(f"a spectrum on {s.nm[0]:g}-{s.nm[-1]:g} nm does not cover the "
+                           f"visible 380-780 nm, so it has no RGB colour")
+    return Bands.wavelengths(inside)
 
 
 def _normal_reflectance(material: str, bands: Bands) -> np.ndarray:

@@ -204,7 +204,8 @@ def test_moving_a_slider_changes_the_lobe(page):
     from selenium.webdriver.common.keys import Keys
 
     _wait(lambda: _redraws(page) >= 1, 60, "the first drawing")
-    first = _wait(lambda: (p := _lobe_picture(page)).std() > 0.01 and p, 30, "a lobe picture")
+    first = _wait(lambda: p if (p := _lobe_picture(page)).std() > 0.01 else None, 30,
+                  "a lobe picture")
     # the picture is stable before anything moves
     time.sleep(1.0)
     lobe = _lobe_picture(page)
