@@ -5,7 +5,7 @@ import colour
 import numpy as np
 import pytest
 
-from brdfkit import BRDFKitError, Bands, make_model
+from brdfkit import Bands, BRDFKitError, make_model
 
 N = np.array([0.0, 0.0, 1.0])
 
