@@ -508,7 +508,12 @@ def cmd_info(args) -> int:
     for a in info["albedo"]:
         table.add_row(f"albedo θi={a['theta_i']:g}°", ", ".join(f"{x:.4g}" for x in a["values"]))
     for key, value in info["metadata"].items():
-        table.add_row(key, json.dumps(value) if isinstance(value, dict) else str(value))
+        text = json.dumps(value) if isinstance(value, dict) else str(value)
+        if len(text) > INFO_WIDTH:  # per-bin values and the like: --json has them whole
+            count = len(value) if isinstance(value, list | tuple | dict) else None
+            text = (f"{count} values" if count else f"{len(text)} characters") + \
+                ", in full with --json"
+        table.add_row(key, text)
     _print(table)
     return 0
 
@@ -671,11 +676,15 @@ def _vary(text: str) -> tuple[str, list[str]]:
     return name.strip(), items
 
 
+INFO_WIDTH = 200
+"""The longest metadata value ``info`` prints as it is."""
+
+
 def cmd_fetch(args) -> int:
     from brdfkit.measured.fetch import LICENSE, MERL_NAMES, fetch_merl
 
     if args.list:
-        print("\n".join(MERL_NAMES))
+        print(json.dumps(list(MERL_NAMES)) if args.json else "\n".join(MERL_NAMES))
         return 0
     if args.cache is not None:
         check_directory(args.cache, "--cache")

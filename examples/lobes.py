@@ -1,6 +1,6 @@
 """Write 3-D lobes (pyvista, offscreen): a glossy model, and a measured table against a model.
 
-    python examples/lobes.py [OUT_DIR]      (default examples/out/)
+    python examples/lobes.py [OUT_DIR]      (default docs/images/)
 """
 
 import sys
@@ -13,7 +13,7 @@ from brdfkit.measured import MeasuredBRDF
 from brdfkit.models import make_model
 from brdfkit.plots.lobes import plot_lobe
 
-out = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).parent / "out")
+out = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).parents[1] / "docs" / "images")
 out.mkdir(parents=True, exist_ok=True)
 wi = spherical_to_cartesian(np.radians(45), 0.0)
 

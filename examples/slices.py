@@ -1,6 +1,6 @@
 """Write slices, θh–θd maps, albedo curves and a parameter sweep (matplotlib).
 
-    python examples/slices.py [OUT_DIR]     (default examples/out/)
+    python examples/slices.py [OUT_DIR]     (default docs/images/)
 """
 
 import sys
@@ -12,7 +12,7 @@ from brdfkit.measured import MeasuredBRDF
 from brdfkit.models import make_model
 from brdfkit.plots import albedo_plot, halfdiff_map, polar_plot, save_figure, slice_plot, sweep_grid
 
-out = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).parent / "out")
+out = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).parents[1] / "docs" / "images")
 out.mkdir(parents=True, exist_ok=True)
 ward = make_model("ward", {"alpha_x": 0.15, "alpha_y": 0.15})
 table = MeasuredBRDF.sampled(ward)

@@ -107,6 +107,7 @@ def test_failed_convert_leaves_existing_file_intact(tmp_path, capsys, monkeypatc
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.binary", "in.csv", "old.binary"]
 
 
+@pytest.mark.heavy  # 21 s: CI time; pytest -m heavy runs it
 def test_cli_check_with_table(tmp_path, capsys):
     wi, wo = samples(500)
     path = tmp_path / "t.csv"

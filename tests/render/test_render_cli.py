@@ -65,6 +65,7 @@ def test_bad_input_is_one_line(tmp_path, args, message):
     assert not (tmp_path / "o.png").exists()
 
 
+@pytest.mark.heavy  # two Mitsuba processes, 12 s: CI time; pytest -m heavy runs it
 def test_scalar_variant_fallback(tmp_path):
     """BRDFKIT_MITSUBA_VARIANT=scalar (what a machine without LLVM gets): a traced and an
     evaluated brdfkit BSDF render, one ray at a time, to the llvm variant's mean within

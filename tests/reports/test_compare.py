@@ -212,6 +212,7 @@ def test_published_fits_beside_ours(tmp_path, make_table, monkeypatch):
     assert "ngan_ward.fit" in (tmp_path / "r" / "index.html").read_text()
 
 
+@pytest.mark.heavy  # 30 s warm, a minute cold: CI time; pytest -m heavy runs it
 def test_workers_make_the_same_reports(tmp_path, table_path, make_table):
     """compare --workers 2 (fits, checks and each table's report with its figures made on
     two processes) writes the reports and figures that one process writes."""
