@@ -31,7 +31,7 @@ from brdfkit.measured.csv import read_pairs
 from brdfkit.measured.formats import FORMATS
 from brdfkit.models.registry import REGISTRY, model_names
 from brdfkit.numbers import parse_numbers
-from brdfkit.sources import load_source
+from brdfkit.sources import load_source, table_path
 from brdfkit.spectral.bands import Bands
 
 RANK_CHOICES = ("loss", "aic", "bic", "heldout")
@@ -496,7 +496,7 @@ def cmd_check(args) -> int:
 def cmd_info(args) -> int:
     from brdfkit.measured import read_table, table_info
 
-    info = table_info(read_table(args.table))
+    info = table_info(read_table(table_path(args.table)))
     if args.json:
         print(json.dumps(info, indent=2))
         return 0

@@ -6,7 +6,8 @@ model spec has) is a file: it is read by the loader that
 ``LOADERS`` maps its suffix to (measured tables and fit results add theirs
 there), and a suffix with no loader is a clear error. Anything else is a
 model spec such as ``lambert+phong``, built with ``make_model`` and the
-parameter values (strings are fine: each parameter's spec parses them).
+parameter values (strings are fine: each parameter's spec parses them), or the
+name of a MERL material (``pink-felt``), its file fetched into the user cache.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 
 from brdfkit.brdf import BRDF
 from brdfkit.errors import BRDFKitError
+from brdfkit.measured.fetch import MERL_NAMES, fetched
 from brdfkit.measured.formats import FORMATS, read_table
 from brdfkit.models.registry import make_model
 
@@ -50,7 +52,22 @@ def load_source(text: str, params: Mapping | None = None) -> BRDF:
     path = Path(text)
     if os.sep in text or "/" in text or path.suffix:
         return _load_file(path, params)
+    if text in MERL_NAMES:
+        return _load_file(table_path(text), params)
     return make_model(text, params)
+
+
+def table_path(text) -> Path:
+    """A table file's path: ``text`` itself, or, for the name of a MERL material (no model
+    has one), its file fetched by ``brdfkit fetch merl NAME`` into the user cache."""
+    path = Path(text)
+    if str(text) not in MERL_NAMES or path.exists():
+        return path
+    found = fetched(str(text))
+    if found is None:
+        raise BRDFKitError(f"MERL material {text!r} is not fetched yet: brdfkit fetch merl "
+                           f"{text} saves it into the user cache")
+    return found
 
 
 def _load_file(path: Path, params: Mapping) -> BRDF:

@@ -24,3 +24,27 @@ def test_info_keeps_long_metadata_for_json(capsys):
     assert main(["info", path, "--json"]) == 0
     full = json.loads(capsys.readouterr().out)
     assert any(isinstance(v, list) and len(v) > 20 for v in full["metadata"].values())
+
+
+def test_a_fetched_merl_material_is_found_by_name(tmp_path, monkeypatch, capsys):
+    """``brdfkit info pink-felt`` (and any SOURCE ``pink-felt``) reads the file that
+    ``brdfkit fetch merl pink-felt`` saved into the user cache; before that, one line says
+    how to fetch it."""
+    import numpy as np
+
+    from brdfkit.measured.fetch import FILE_BYTES
+    from brdfkit.sources import load_source
+
+    monkeypatch.setenv("BRDFKIT_CACHE_DIR", str(tmp_path))
+    assert main(["info", "pink-felt"]) == 2
+    assert "not fetched yet: brdfkit fetch merl pink-felt" in capsys.readouterr().err
+    merl = tmp_path / "merl"
+    merl.mkdir()
+    with open(merl / "pink-felt.binary", "wb") as f:  # a MERL file of constant 0.1
+        np.array([90, 90, 180], np.int32).tofile(f)
+        np.full(3 * 90 * 90 * 180, 0.1).tofile(f)
+    assert (merl / "pink-felt.binary").stat().st_size == FILE_BYTES
+    assert main(["info", "pink-felt", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["format"] == "merl"
+    table = load_source("pink-felt")
+    assert table.eval(np.array([0, 0, 1.0]), np.array([0, 0, 1.0]), "rgb").max() > 0

@@ -55,6 +55,12 @@ yellow-paint yellow-phenolic yellow-plastic
 """The 100 materials of the MERL database."""
 
 
+def fetched(name: str, cache: str | os.PathLike | None = None) -> Path | None:
+    """The complete fetched file of MERL material ``name`` in the cache, or None."""
+    target = cache_dir(cache) / f"{name}.binary"
+    return target if target.is_file() and target.stat().st_size == FILE_BYTES else None
+
+
 def cache_dir(cache: str | os.PathLike | None = None) -> Path:
     """Where fetched MERL files live (see the module doc)."""
     return cache_root(cache) / "merl"
@@ -67,7 +73,7 @@ def fetch_merl(name: str, base_url: str | None = None, cache: str | os.PathLike 
         raise BRDFKitError(f"unknown MERL material {name!r}; the names are "
                            f"brdfkit.measured.fetch.MERL_NAMES")
     target = cache_dir(cache) / f"{name}.binary"
-    if target.is_file() and target.stat().st_size == FILE_BYTES:
+    if fetched(name, cache):
         return target
     base = base_url or os.environ.get("BRDFKIT_MERL_URL") or MERL_URL
     url = base.rstrip("/") + f"/{name}.binary"
