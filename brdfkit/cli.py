@@ -212,7 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("tables", metavar="TABLE", nargs="*", type=Path,
                    help="table files (default: the project's measurements/)")
     p.add_argument("--models", nargs="+", metavar="SPEC",
-                   help="model specs (default: every model, and lambert + the specular ones)")
+                   help="model specs (default: every model, and lambert + the specular ones); "
+                        "a path among them (it has a suffix or a /) is a TABLE, so "
+                        "--models ward gold.csv compares ward on gold.csv")
     p.add_argument("--loss", action="append", metavar="NAME",
                    help="loss to fit under (repeatable; the first ranks; default ngan)")
     _add_seed(p)
@@ -805,10 +807,19 @@ def cmd_fit_batch(args) -> int:
     return 0
 
 
+def _models_and_tables(models, tables):
+    """``--models`` takes every word after it: the ones that are paths (a suffix or a path
+    separator, which no model spec has: :func:`brdfkit.sources.load_source`) are TABLEs."""
+    specs = [m for m in models or [] if not ("/" in m or os.sep in m or Path(m).suffix)]
+    paths = [Path(m) for m in models or [] if m not in specs]
+    return specs, [*(tables or []), *paths]
+
+
 def cmd_compare(args) -> int:
     from brdfkit.reports import DEFAULT_MODELS, run_compare
 
-    done = run_compare(args.tables, args.out, args.models or DEFAULT_MODELS,
+    models, tables = _models_and_tables(args.models, args.tables)
+    done = run_compare(tables, args.out, models or DEFAULT_MODELS,
                        args.loss or ["ngan"], args.seed, progress=not args.json,
                        figures=not args.no_figures,
                        fit_options=_setup_options(args) or None, workers=args.workers,

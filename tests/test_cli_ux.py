@@ -48,3 +48,19 @@ def test_a_fetched_merl_material_is_found_by_name(tmp_path, monkeypatch, capsys)
     assert json.loads(capsys.readouterr().out)["format"] == "merl"
     table = load_source("pink-felt")
     assert table.eval(np.array([0, 0, 1.0]), np.array([0, 0, 1.0]), "rgb").max() > 0
+
+
+def test_compare_models_option_leaves_tables_to_the_tables(monkeypatch, tmp_path, capsys):
+    """``compare --models ward gold.csv`` takes gold.csv as a TABLE, not a model name."""
+    import brdfkit.reports
+
+    seen = {}
+
+    def fake(tables, out, models, *args, **kwargs):
+        seen.update(tables=[str(t) for t in tables], models=list(models))
+        return {"reports": [], "overview": None, "index": tmp_path / "r" / "index.html"}
+
+    monkeypatch.setattr(brdfkit.reports, "run_compare", fake)
+    table = str(ROOT / "measurements" / "red_plastic.csv")
+    main(["compare", "--models", "ward", "lambert+ggx", table, "--out", str(tmp_path / "r")])
+    assert seen == {"tables": [table], "models": ["ward", "lambert+ggx"]}
