@@ -32,6 +32,9 @@ measured side by side in one run on one machine (the CPU is printed and recorded
    reported apart; the median of the next ``--repeat`` is the timed one (``mi.render``
    only, the scene loaded once). The mean pixel values of both renders are recorded as a
    check that the scenes agree. Target (issue 16): 3 within 1.5× of 4.
+   Then the three cases of 2 again with a busy loop pinned to the other core
+   (``common.other_core_busy``), each with its ratio to its quiet time and, within the busy
+   run, to the busy built-in.
 5. Spectral (``llvm_ad_spectral``, 4 wavelengths per ray): the Cornell box of 2 with the
    built-in, brdfkit's ggx traced (its spectral parameters tabulated on 5 nm and
    interpolated at each ray's wavelengths), and the evaluated ggx, whose numpy eval runs
@@ -53,7 +56,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from common import cpu_name, median_seconds
+from common import cpu_name, median_seconds, other_core_busy
 
 RESULTS = Path(__file__).parent / "results" / "render.json"
 LLVM = "/usr/lib/x86_64-linux-gnu/libLLVM-19.so"
@@ -266,6 +269,14 @@ def main(argv=None) -> None:
     rows = lit_sphere_rows(args.size, args.repeat)
     cornell = cornell_rows(args.gi_size, args.spp, args.repeat)
     rows += cornell
+    print("the same with a busy loop on the other core:")
+    with other_core_busy():
+        busy = cornell_rows(args.gi_size, args.spp, args.repeat)
+    for quiet, row in zip(cornell, busy, strict=True):
+        row["other_core_busy"] = True
+        row["busy_over_quiet"] = row["seconds"] / quiet["seconds"]
+        print(f"  {row['case']}: busy/quiet {row['busy_over_quiet']:.2f}")
+    rows += busy
     rows.append(gi_row(args.gi_size, args.spp, args.repeat))
     if not args.no_mitsuba:
         m = mitsuba_row(args.gi_size, args.spp, args.repeat)
