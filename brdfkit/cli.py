@@ -25,7 +25,11 @@ from brdfkit import __version__, interrupts
 from brdfkit.brdf import UNIT_TOLERANCE
 from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write, check_directory, check_output
-from brdfkit.geometry.vectors import cartesian_to_spherical, directions_from_degrees
+from brdfkit.geometry.vectors import (
+    cartesian_to_spherical,
+    directions_from_degrees,
+    spherical_to_cartesian,
+)
 from brdfkit.measured.alta import OUTPUTS as ALTA_OUTPUTS
 from brdfkit.measured.csv import read_pairs
 from brdfkit.measured.formats import FORMATS
@@ -695,7 +699,7 @@ def cmd_lobe(args) -> int:
     sources = _plot_sources(args)
     wi = parse_direction(args.wi, "--wi")
     names = [args.source, args.compare][:len(sources)]
-    drawn = [_drawn_incidence(s, n, wi) for s, n in zip(sources, names, strict=True)]
+    drawn = [_drawn_incidences(s, n, [wi])[0] for s, n in zip(sources, names, strict=True)]
     labels = [label if d is None else f"{label}: its nearest incidence, "
               f"{_incidence_text(d, wi, ascii=True)}"
               for label, d in zip(labels_for(sources, None), drawn, strict=True)]
@@ -733,24 +737,33 @@ def _incidence_text(drawn, wi, ascii: bool = False) -> str:
                                           else "") + unit
 
 
-def _drawn_incidence(source, name: str, wi) -> np.ndarray | None:
-    """For a measured table that does not hold the incidence ``wi``, the one it answers
-    with (brdfkit.measured.info), to draw it at, after one warning line on stderr; else
-    None (plot_lobe refuses a ``wi`` below the horizon)."""
+def _drawn_incidences(source, name: str, wis) -> list:
+    """For a measured table, per light direction of ``wis`` that it does not hold, the
+    incidence it answers with (brdfkit.measured.info), to draw it at, after one warning line
+    on stderr for them all; None for the others, for every direction of any other SOURCE,
+    and below the horizon (the plots refuse that)."""
     from brdfkit.measured import MeasuredBRDF
     from brdfkit.measured.info import answered_incidence, incidences
 
-    if not isinstance(source, MeasuredBRDF) or wi[2] <= 0:
-        return None
-    drawn = answered_incidence(source, wi)
-    if np.degrees(np.arccos(np.clip(drawn @ wi, -1.0, 1.0))) < 0.01:
-        return None
-    theta, phi = (np.round(np.degrees(a), 3) for a in cartesian_to_spherical(incidences(source)))
-    azimuths = np.unique(phi[theta > 0]) if source.space != "isotropic" else []
-    at = f" at φi = {', '.join(f'{p:g}' for p in azimuths)}°" if len(azimuths) else ""
-    print(f"brdfkit: warning: {name} holds incidences θi = "
-          f"{', '.join(f'{t:g}' for t in np.unique(theta))}°{at}; the nearest, "
-          f"{_incidence_text(drawn, wi)}, is drawn", file=sys.stderr)
+    if not isinstance(source, MeasuredBRDF):
+        return [None] * len(wis)
+    drawn = []
+    for wi in wis:
+        d = answered_incidence(source, wi) if wi[2] > 0 else wi
+        drawn.append(None if np.degrees(np.arccos(np.clip(d @ wi, -1.0, 1.0))) < 0.01 else d)
+    moved = [(wi, d) for wi, d in zip(wis, drawn, strict=True) if d is not None]
+    if moved:
+        theta, phi = (np.round(np.degrees(a), 3)
+                      for a in cartesian_to_spherical(incidences(source)))
+        azimuths = np.unique(phi[theta > 0]) if source.space != "isotropic" else []
+        at = f" at φi = {', '.join(f'{p:g}' for p in azimuths)}°" if len(azimuths) else ""
+        if len(wis) == 1:
+            said = f"the nearest, {_incidence_text(moved[0][1], moved[0][0])}, is drawn"
+        else:
+            said = "the nearest are drawn: " + "; ".join(
+                f"{_incidence_text(d, wi)} for θi = {_degrees_of(wi)[0]:g}°" for wi, d in moved)
+        print(f"brdfkit: warning: {name} holds incidences θi = "
+              f"{', '.join(f'{t:g}' for t in np.unique(theta))}°{at}; {said}", file=sys.stderr)
     return drawn
 
 
@@ -777,8 +790,13 @@ def cmd_plot(args) -> int:
         sources = _plot_sources(args)
         if args.kind in ("slice", "polar"):
             draw = plots.slice_plot if args.kind == "slice" else plots.polar_plot
+            names = [args.source, args.compare][:len(sources)]
+            wis = [spherical_to_cartesian(t, phi_i) for t in theta_i]
+            drawn = [[None if d is None else float(np.arccos(np.clip(d[2], -1.0, 1.0)))
+                      for d in _drawn_incidences(s, n, wis)]
+                     for s, n in zip(sources, names, strict=True)]
             draw(sources, theta_i, phi_i, cosine=args.cosine, log=args.log, bands=bands,
-                 channel=channel, out=args.out)
+                 channel=channel, out=args.out, source_theta_i=drawn)
         elif args.kind == "halfdiff":
             plots.halfdiff_map(sources, np.radians(args.phi_d), bands=bands, channel=channel,
                                out=args.out)

@@ -29,7 +29,8 @@ their noise; well above 1, the model misses structure the noise cannot account f
 ``heldout``: the fit's loss on the held-out samples (``FitData.split``), which the
 fit never saw; a model that follows the noise of the fitted samples scores worse
 there. ``relative_rmse``: sqrt(Σ ŵ (f − r)²) / sqrt(Σ ŵ r²) per band, the mean over
-the bands the loss counts.
+the bands the loss counts where the table is not 0 throughout (a band that is 0
+everywhere has no relative error); null where every band is 0.
 """
 
 from __future__ import annotations
@@ -69,7 +70,8 @@ def fit_statistics(loss, value: float, f, data, k: int, heldout=None, f_heldout=
     if heldout is not None:
         held = loss.value(f_heldout, heldout.r, heldout.cos_i, heldout.cos_o, heldout.w_hat,
                           heldout.channels)
-    rel = float(np.mean(relative_rmse(f, data.r, data.w_hat)[counted]))
+    rel = relative_rmse(f, data.r, data.w_hat)[counted]
+    rel = float(np.mean(rel[np.isfinite(rel)])) if np.isfinite(rel).any() else None
     return {"n": n, "k": k, "aic": _finite(m2lnl + 2 * k),
             "bic": _finite(m2lnl + k * math.log(n)),
             "chi2_reduced": _chi2_reduced(f, data, k, counted), "heldout": _finite(held),

@@ -193,7 +193,7 @@ def log_series(g, b, tol: float = TOL, compiled: bool | None = None) -> np.ndarr
     """
     g, b = np.broadcast_arrays(np.asarray(g, np.float64), np.asarray(b, np.float64))
     shape = g.shape
-    g, b = np.ascontiguousarray(g.ravel()), np.ascontiguousarray(b.ravel())
+    g, b = kernels.read_only(g.ravel()), kernels.read_only(b.ravel())
     if kernels.enabled() if compiled is None else compiled:
         out = np.empty(g.shape)
         _kernels()[0](g, b, out, tol, *_hermite_tables(), _ratios())
@@ -275,7 +275,7 @@ def log_westin_series(g, b, compiled: bool | None = None) -> np.ndarray:
     as :func:`log_series` does; ``compiled`` as there; -inf where the sum is 0."""
     g, b = np.broadcast_arrays(np.asarray(g, np.float64), np.asarray(b, np.float64))
     if kernels.enabled() if compiled is None else compiled:
-        g, b = np.ascontiguousarray(g), np.ascontiguousarray(b)
+        g, b = kernels.read_only(g), kernels.read_only(b)
         out = np.empty(g.shape)
         _kernels()[1](g, b, out, TOL, _ratios())
         return out
@@ -321,7 +321,7 @@ def log_series_table(g, b, compiled: bool | None = None) -> np.ndarray:
     :func:`log_series` (the same arithmetic, in one numba loop)."""
     g, b = np.broadcast_arrays(np.asarray(g, np.float64), np.asarray(b, np.float64))
     shape = g.shape
-    g, b = np.ascontiguousarray(g.ravel()), np.ascontiguousarray(b.ravel())
+    g, b = kernels.read_only(g.ravel()), kernels.read_only(b.ravel())
     table, meta = series_table()
     if kernels.enabled() if compiled is None else compiled:
         out = np.empty(g.shape)

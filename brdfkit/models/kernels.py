@@ -58,10 +58,24 @@ def run_pairs(kernel, wi, wo, nb: int, *args) -> np.ndarray:
     ``args``: already in the kernel's types (:func:`band_factor`, ``real(x)``)."""
     real = wi.dtype.type
     out = np.empty((*wi.shape[:-1], nb), real)
-    bad = kernel(as_rows(wi).reshape(-1), as_rows(wo).reshape(-1), *args, out.reshape(-1),
-                 real(NORM2_TOLERANCE), real)
+    args = [read_only(a) if isinstance(a, np.ndarray) else a for a in args]
+    bad = kernel(read_only(as_rows(wi).reshape(-1)), read_only(as_rows(wo).reshape(-1)), *args,
+                 out.reshape(-1), real(NORM2_TOLERANCE), real)
     _refuse_not_unit(bad, wi, wo)
     return out
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` C-contiguous and read-only (a view where it already is contiguous). numba
+    compiles a kernel once per layout and writeable flag of each array argument (tens of
+    seconds for some), so every input array reaches a kernel in this one form: a scalar
+    parameter broadcast to the bands, a per-band one, a direction array that is a copy or
+    a view, all give one signature."""
+    a = np.ascontiguousarray(a)
+    if a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
 
 
 def blinn_phong(wi, wo, diffuse, specular, n, nb: int) -> np.ndarray:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from brdfkit.errors import BRDFKitError
 from brdfkit.geometry.vectors import spherical_to_cartesian
 from brdfkit.plots.common import (
     as_sources,
@@ -51,29 +52,38 @@ def slice_values(source, theta_i: float, phi_i: float = 0.0, n: int = 721, cosin
 
 def slice_plot(sources, theta_i=THETA_I, phi_i: float = 0.0, cosine=False, log=False,
                bands: Bands | str = "rgb", channel="luminance", labels=None, n: int = 721,
-               ax=None, out=None):
+               ax=None, out=None, source_theta_i=None):
     """f or f cos θo against the signed θo (degrees) for several θi (radians), on ``ax``
-    or a new figure; returns the Figure, written to ``out`` as well where one is given."""
+    or a new figure; returns the Figure, written to ``out`` as well where one is given.
+    ``source_theta_i``: per SOURCE, None or a list beside ``theta_i`` of the θi to draw it
+    at instead (None for that θi), e.g. the incidences a measured table holds nearest
+    (brdfkit.measured.info.answered_incidence); the legend names them."""
     return _plot(sources, theta_i, phi_i, cosine, log, bands, channel, labels, n, ax, out,
-                 polar=False)
+                 source_theta_i, polar=False)
 
 
 def polar_plot(sources, theta_i=THETA_I, phi_i: float = 0.0, cosine=False, log=False,
                bands: Bands | str = "rgb", channel="luminance", labels=None, n: int = 721,
-               ax=None, out=None):
+               ax=None, out=None, source_theta_i=None):
     """The same slices on a polar half disk, the value as the radius (``ax``: polar axes);
-    returns the Figure, written to ``out`` as well where one is given."""
+    returns the Figure, written to ``out`` as well where one is given; ``source_theta_i`` as
+    for :func:`slice_plot`."""
     return _plot(sources, theta_i, phi_i, cosine, log, bands, channel, labels, n, ax, out,
-                 polar=True)
+                 source_theta_i, polar=True)
 
 
-def _plot(sources, theta_i, phi_i, cosine, log, bands, channel, labels, n, ax, out, polar):
+def _plot(sources, theta_i, phi_i, cosine, log, bands, channel, labels, n, ax, out,
+          source_theta_i, polar):
     if out is not None:
         check_figure_path(out)
     sources = as_sources(sources)
     labels = labels_for(sources, labels)
     bands = Bands.parse(bands)
     theta_i = np.atleast_1d(np.asarray(theta_i, float))
+    drawn = [[None] * len(theta_i) if d is None else list(d)
+             for d in (source_theta_i or [None] * len(sources))]
+    if len(drawn) != len(sources) or any(len(d) != len(theta_i) for d in drawn):
+        raise BRDFKitError("source_theta_i needs one entry per SOURCE, each one per θi")
     if ax is None:
         fig, ax = new_figure((6.4, 4.0 + 0.5 * len(sources)) if polar else (7.2, 4.4),
                              subplot_kw={"projection": "polar"} if polar else {})
@@ -81,10 +91,13 @@ def _plot(sources, theta_i, phi_i, cosine, log, bands, channel, labels, n, ax, o
     colours = _colours(len(theta_i))
     top, low = 0.0, np.inf
     for k, (source, label) in enumerate(zip(sources, labels, strict=True)):
-        for th, colour in zip(theta_i, colours, strict=True):
-            t, v = slice_values(source, th, phi_i, n, cosine, bands, channel)
+        for th, at, colour in zip(theta_i, drawn[k], colours, strict=True):
+            t, v = slice_values(source, th if at is None else at, phi_i, n, cosine, bands,
+                                channel)
             x = t if polar else np.degrees(t)
             name = f"θi = {np.degrees(th):g}°" + (f", {label}" if len(sources) > 1 else "")
+            if at is not None:
+                name += f" (drawn at its nearest, {np.degrees(at):.3g}°)"
             ax.plot(x, v, LINE_STYLES[k % len(LINE_STYLES)], color=colour, lw=1.6, label=name)
             top = max(top, float(np.nanmax(v)))
             low = min(low, float(np.min(v[v > 0], initial=np.inf)))

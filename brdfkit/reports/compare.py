@@ -211,11 +211,11 @@ def headline(name: str, ranking: list[dict], label: str, verdict: str = "fits",
     win = ranking[0]
     if verdict == "no-model-fits":
         chi2, rel = stats["chi2_reduced"], stats["relative_rmse"]
-        noise = rel <= NO_FIT_RELATIVE_RMSE  # then the reduced χ² says it
+        noise = rel is None or rel <= NO_FIT_RELATIVE_RMSE  # then the reduced χ² says it
         return (f"No model reproduces {name}" + (" within its measurement noise" if noise
                                                   else "")
-                + f": the closest by {label}, {win['spec']}, still misses it by a relative "
-                  f"RMSE of {rel:.2g}"
+                + f": the closest by {label}, {win['spec']}, still misses it"
+                + ("" if rel is None else f" by a relative RMSE of {rel:.2g}")
                 + ("" if chi2 is None else (f", about {chi2 ** 0.5:.0f} times the table's "
                                             f"standard errors" if noise else "")
                    + f" (reduced χ² {chi2:.3g})") + ".")

@@ -68,6 +68,12 @@ def fit_verdict(spec: str | None, stats: dict) -> dict:
     if spec is None:
         return {"verdict": "no-model-fits", "verdict_reason": "No model could be fitted."}
     rel, chi2 = stats["relative_rmse"], stats["chi2_reduced"]
+    if rel is None:  # the table is 0 in every band the loss counts
+        return {"verdict": "no-model-fits" if chi2 is not None and chi2 > NO_FIT_CHI2 else
+                "fits", "verdict_reason": (
+                    f"The table is 0 in every band, so no relative error is defined; the best "
+                    f"fit is {spec}" + ("." if chi2 is None else f", at a reduced χ² of "
+                                                                 f"{chi2:.3g}."))}
     if chi2 is not None and chi2 <= WITHIN_NOISE_CHI2:
         return {"verdict": "within-noise", "verdict_reason": (
             f"The best fit, {spec}, is within the measurement noise: reduced χ² {chi2:.3g} ≤ "

@@ -46,6 +46,16 @@ def test_angle_in_radians_slides_in_degrees():
     assert c.shown(45.0) == "45°"
 
 
+def test_log_scale_angle_slides_over_log10_of_degrees():
+    """Torrance-Sparrow's m: log-scale and in radians, so its slider is log10 of degrees."""
+    c = _spec_control(ParameterSpec("m", 0.2, bounds=(1e-3, 1.0), log=True, unit="rad"), 0.2)
+    assert (c.lo, c.hi) == pytest.approx((math.log10(math.degrees(1e-3)), math.log10(57.29578)))
+    assert c.position == pytest.approx(math.log10(math.degrees(0.2)))
+    assert c.value(1.0) == pytest.approx(math.radians(10.0))
+    assert c.shown(1.0) == "10°"
+    assert "[deg]" in c.label and "(log)" in c.label
+
+
 def test_choices_are_a_dropdown_and_unbounded_sides_are_closed():
     c = _spec_control(ParameterSpec("form", "full", choices=("full", "qualitative")), "full")
     assert c.choices == ("full", "qualitative") and c.value("qualitative") == "qualitative"

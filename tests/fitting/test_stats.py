@@ -232,3 +232,34 @@ def test_json_keeps_covariance_and_stats_and_reads_old_files(result, tmp_path):
     assert legacy.covariance is None and legacy.stats == {}
     text = legacy.fit_report()
     assert "[[Correlations]]" not in text and "Akaike" not in text
+
+
+def test_relative_rmse_leaves_out_a_band_that_is_zero_everywhere():
+    """A table dark in one band (a saturated blue filter, say): the relative RMSE is the mean
+    over the other bands, and a table dark in every band has none, and still gets a verdict."""
+    from brdfkit.reports.compare import headline
+    from brdfkit.reports.verdicts import fit_verdict
+
+    table = inside(noisy_table(make_model("lambert", {"albedo": "0.6,0.4,0.2"}), n=200, seed=0))
+    values = table.values.copy()
+    values[:, 2] = 0.0
+    dark = MeasuredBRDF.from_samples(table.wi, table.wo, values, table.bands)
+    result = fit(make_model("lambert"), dark, loss="l2", seed=0)
+    rel = result.stats["relative_rmse"]
+    fitted = ~held_rows(dark, seed=0)  # the statistics are of the fitted samples
+    f, r = result.eval(dark.wi[fitted], dark.wo[fitted]), values[fitted]
+    per_band = np.sqrt(np.mean((f - r) ** 2, axis=0)[:2] / np.mean(r[:, :2] ** 2, axis=0))
+    assert rel == pytest.approx(np.mean(per_band), rel=1e-6)
+    black = MeasuredBRDF.from_samples(table.wi, table.wo, 0.0 * values, table.bands)
+    stats = fit(make_model("lambert"), black, loss="l2", seed=0).stats
+    assert stats["relative_rmse"] is None
+    v = fit_verdict("lambert", stats)
+    assert v["verdict"] == "fits" and "0 in every band" in v["verdict_reason"]
+    assert fit_verdict("lambert", {"relative_rmse": None, "chi2_reduced": 150.0})["verdict"] \
+        == "no-model-fits"
+    ranking = [{"spec": "lambert", "value": 1.0, "ratio_to_best": 1.0}]
+    text = headline("t", ranking, "loss", "no-model-fits",
+                    {"relative_rmse": None, "chi2_reduced": 150.0})
+    assert text == ("No model reproduces t within its measurement noise: the closest by loss, "
+                    "lambert, still misses it, about 12 times the table's standard errors "
+                    "(reduced χ² 150).")

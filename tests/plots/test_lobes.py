@@ -152,3 +152,43 @@ def test_cli_lobe_warns_when_a_table_lacks_the_incidence(offscreen, tmp_path, ca
     captured = capsys.readouterr()
     assert captured.err == "" and calls[1]["source_wi"] == [None, None]
     assert json.loads(captured.out)["sources"][1]["drawn_wi_deg"] == [40.0, 0.0]
+
+
+@pytest.mark.parametrize("kind", ["slice", "polar"])
+def test_cli_slices_warn_and_draw_a_table_at_its_nearest_incidences(tmp_path, capsys,
+                                                                    monkeypatch, kind):
+    import brdfkit.plots as plots
+    from brdfkit.measured import read_table
+    from brdfkit.plots.slices import slice_values
+
+    calls = []
+    name = "slice_plot" if kind == "slice" else "polar_plot"
+    original = getattr(plots, name)
+
+    def recorded(*args, **kwargs):
+        calls.append(kwargs)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(plots, name, recorded)
+    table, out = small_table(tmp_path / "t.csv"), tmp_path / "s.png"
+    argv = ["plot", kind, "lambert", "--compare", str(table), "--out", str(out)]
+    assert main([*argv, "--theta-i", "20,45,70"]) == 0
+    err = capsys.readouterr().err
+    assert err == (f"brdfkit: warning: {table} holds incidences θi = 0, 20, 40, 60° at φi = 0°; "
+                   f"the nearest are drawn: θi = 40° for θi = 45°; θi = 60° for θi = 70°\n")
+    lam, tab = calls[0]["source_theta_i"]
+    assert lam == [None, None, None]
+    assert tab[0] is None and np.degrees(tab[1:]) == pytest.approx([40, 60])
+    figure = original([make_model("lambert"), read_table(table)], np.radians([20, 45, 70]),
+                      source_theta_i=[None, [None, np.radians(40), np.radians(60)]])
+    lines = figure.axes[0].get_lines()
+    assert [line.get_label() for line in lines][3:] == [
+        "θi = 20°, t.csv", "θi = 45°, t.csv (drawn at its nearest, 40°)",
+        "θi = 70°, t.csv (drawn at its nearest, 60°)"]
+    # the 45° line is the table's 40° slice
+    np.testing.assert_allclose(lines[4].get_ydata(),
+                               slice_values(read_table(table), np.radians(40))[1])
+    assert imread(out).std() > 0
+    # incidences the table holds: no warning
+    assert main([*argv, "--theta-i", "0,40"]) == 0
+    assert capsys.readouterr().err == ""

@@ -159,8 +159,9 @@ def test_classes_from_the_names_and_their_winners(atlas):
     out, _, a = atlas
     fits = _fits(out)
     assert {m: v["class"] for m, v in a["classes"]["of"].items()} == CLASSES
-    # pink-felt's blue band is 0: no relative RMSE, so no verdict on how well it fits
-    assert a["verdicts"]["pink-felt"] == "unknown"
+    # pink-felt's blue band is 0: its relative RMSE is over red and green, and it has a verdict
+    assert all(fits["pink-felt", s]["stats"]["relative_rmse"] > 0 for s in SPECS)
+    assert a["verdicts"]["pink-felt"] != "unknown"
     assert a["verdicts"]["chrome"] != "unknown"
     for m, c in CLASSES.items():
         section = a["classes"]["by_class"][c]
