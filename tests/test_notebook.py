@@ -13,7 +13,6 @@ nbclient = pytest.importorskip("nbclient")
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.heavy  # 20-40 s (a kernel, a fit, a render, a compare): CI time
 def test_tour_executes_and_shows_its_objects(monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     notebook = nbformat.read(EXAMPLES / "tour.ipynb", as_version=4)

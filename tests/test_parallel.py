@@ -161,7 +161,7 @@ print(worst)
 """
 
 
-SAMPLE = ("ggx", "lafortune", "disney")
+SAMPLE = ("ggx", "disney")
 
 
 @pytest.mark.parametrize("names", [

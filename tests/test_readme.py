@@ -216,19 +216,7 @@ def environment(user_cache, merl_server) -> dict:
 
 # -- running them ------------------------------------------------------------------------
 
-HEAVY = ("compare --workers 2", "brdfkit compare measurements", "brdfkit fit pink-felt",
-         "dask scheduler", "brdfkit lobe", "xargs -n1", "brdfkit fetch merl pink-felt",
-         "brdfkit atlas")
-"""Blocks holding one of these commands (each block takes 20-60 s, several minutes in all
-on the 2-core CI machine) run with ``-m heavy``; CI runs the others."""
-
-
-def _marked(blocks):
-    return [pytest.param(h, b, marks=pytest.mark.heavy) if any(c in b for c in HEAVY)
-            else (h, b) for h, b in blocks]
-
-
-@pytest.mark.parametrize("heading, block", _marked(SH),
+@pytest.mark.parametrize("heading, block", SH,
                          ids=[f"sh{i}-{h[:24]}" for i, (h, _) in enumerate(SH)])
 def test_shell_block_runs(heading, block, workdir, user_cache, merl_server):
     env = environment(user_cache, merl_server)

@@ -363,7 +363,6 @@ def test_the_class_rules_on_the_100_merl_names():
 
 
 @pytest.mark.skipif(chromium() is None, reason="chromium is not installed")
-@pytest.mark.heavy  # 12 s (Chromium): CI time
 def test_the_page_renders_in_chromium(atlas, tmp_path):
     from matplotlib.image import imread
 
