@@ -39,7 +39,6 @@ def test_a_sweep_advances_by_its_announced_work(rtol, levels):
 
 
 @pytest.mark.slow
-@pytest.mark.heavy  # a whole check, 6-16 s: CI time
 def test_check_draws_a_line_per_check_on_stderr(monkeypatch, capsys):
     monkeypatch.setenv("BRDFKIT_PROGRESS", "1")
     assert main(["check", "lambert", "--samples", "65536"]) == 0

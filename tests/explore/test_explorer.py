@@ -154,7 +154,6 @@ def served(offscreen, tmp_path_factory):
         server.wait(timeout=20)
 
 
-@pytest.mark.heavy  # 10-35 s under load: CI time
 def test_explore_json_prints_the_url_once_serving(served):
     """The page is there as soon as the line {"url": ...} is printed."""
     url, server = served

@@ -137,7 +137,6 @@ def _formula(wi, wo, v):
     return np.stack(out, -1)
 
 
-@pytest.mark.heavy  # the numpy reference form, 20-55 s: CI time
 def test_eval_is_the_formula():
     wi, wo = random_pairs(300, seed=1)
     got = make_model("bagher-sgd", CASE).eval(wi, wo)
@@ -223,7 +222,6 @@ def test_albedo_at_normal_incidence_is_the_mass_within_45_degrees(alpha, p):
     assert got == pytest.approx(0.7 * want, rel=1e-8)
 
 
-@pytest.mark.heavy  # 20-50 s: CI time
 def test_albedo_exceeds_one_at_grazing_as_documented():
     """The documented non-conservation: G1 = F = 1, α = 0.3, p = 0.5: 1.31 at 80°."""
     model = make_model("bagher-sgd", {"alpha": 0.3, "p": 0.5, "f0": 1.0, "f1": 0.0,
