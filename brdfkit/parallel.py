@@ -56,12 +56,16 @@ def _numba():
     the thread pool's library loads)."""
     for name, value in THREAD_ENVIRONMENT.items():
         os.environ.setdefault(name, value)
-    if "numba" not in sys.modules:  # numba reads its cache directory once, at import
+    if "numba" not in sys.modules:  # numba reads NUMBA_CACHE_DIR once, at import
         from brdfkit.files import cache_root
 
         os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_root() / "numba"))
     import numba
 
+    if not numba.config.CACHE_DIR:  # numba was imported first, without NUMBA_CACHE_DIR
+        from brdfkit.files import cache_root
+
+        numba.config.CACHE_DIR = str(cache_root() / "numba")
     return numba
 
 

@@ -49,14 +49,19 @@ def test_fit_takes_a_spec_string_and_a_table_path():
         brdfkit.fit(3, table)
 
 
-def test_numba_cache_goes_to_the_user_cache(tmp_path):
+@pytest.mark.parametrize("first", ["", "import numba; "], ids=["brdfkit first", "numba first"])
+def test_numba_cache_goes_to_the_user_cache(tmp_path, first):
     """Compiled kernels are cached under brdfkit's cache directory (BRDFKIT_CACHE_DIR
-    here), not in the installed package's __pycache__."""
+    here), not in the installed package's __pycache__, also where the user's program
+    imported numba before brdfkit compiled anything."""
     import os
 
-    code = ("import numpy as np; from brdfkit.models import make_model; "
+    package = Path(brdfkit.__file__).parent
+    before = set(package.rglob("*.nbi"))
+    code = (first + "import numpy as np; from brdfkit.models import make_model; "
             "make_model('lambert').eval(np.array([[0, 0, 1.0]]), np.array([[0, 0, 1.0]]))")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["BRDFKIT_CACHE_DIR"] = str(tmp_path)
     subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300)
     assert list((tmp_path / "numba").rglob("*.nbi"))
+    assert set(package.rglob("*.nbi")) == before

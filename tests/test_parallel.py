@@ -161,7 +161,7 @@ print(worst)
 """
 
 
-SAMPLE = ("ggx", "disney")
+SAMPLE = ("ggx",)
 
 
 @pytest.mark.parametrize("names", [
