@@ -68,6 +68,7 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     published_fits = {"NganAshikhminShirley": _ngan_ashikhmin_shirley}
     has_diffuse = True
     diffuse_parameter = "rd"
+    lambertian_diffuse = False  # the coupled term of Eq. 5
     isotropic_ties = {"nv": "nu"}
     title = "Ashikhmin-Shirley (anisotropic Phong)"
     reference = ("M. Ashikhmin, P. Shirley, 2000, An Anisotropic Phong BRDF Model, "

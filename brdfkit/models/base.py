@@ -45,6 +45,10 @@ class BRDFModel:
     """Whether the model has a diffuse term of its own (or is one)."""
     diffuse_parameter: ClassVar[str | None] = None
     """The parameter that scales the model's diffuse term (``kd``, ``rd``, ``albedo``)."""
+    lambertian_diffuse: ClassVar[bool] = True
+    """Whether that diffuse term is a Lambertian (``kd/π``), so that the model and
+    ``lambert`` + the model describe the same BRDFs; False for Oren-Nayar's, Burley's and
+    Ashikhmin-Shirley's coupled term."""
     diffuse_only: ClassVar[bool] = False
     """Whether the model is a diffuse term and nothing else (Lambert, Oren-Nayar)."""
     isotropic_ties: ClassVar[dict[str, str]] = {}

@@ -216,6 +216,7 @@ class Disney(BRDFModel):
     family = "empirical"
     has_diffuse = True
     diffuse_parameter = None
+    lambertian_diffuse = False  # Burley's retro-reflective diffuse
     isotropic_ties = {"anisotropic": "0"}
     reciprocal = True
     energy_conserving = False

@@ -66,6 +66,7 @@ class OrenNayar(BRDFModel):
     has_diffuse = True
     diffuse_parameter = "albedo"
     diffuse_only = True
+    lambertian_diffuse = False
     title = "Oren-Nayar"
     reference = ("M. Oren & S. K. Nayar, 1994, Generalization of Lambert's Reflectance Model, "
                  "SIGGRAPH '94")

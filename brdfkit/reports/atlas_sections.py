@@ -145,13 +145,27 @@ def _classes(ov: dict, fits: dict, class_of: dict, specs) -> dict:
     return {"of": class_of, "by_class": by_class}
 
 
+def _terms_differ(own: str, published: str) -> dict:
+    """{"terms": {"own", "published"}} where brdfkit's fit describes other BRDFs than the
+    published fit it is set against (:func:`brdfkit.reports.atlas.counterpart`: Ngan's
+    Ashikhmin-Shirley is a Lambertian beside the lobe, brdfkit's the paper's model with its
+    coupled diffuse term, whose ``lambertian_diffuse`` is False), else {}."""
+    from brdfkit.fitting.setup import components
+    from brdfkit.models import make_model
+
+    if make_model(own).spec == make_model(published).spec or all(
+            c.lambertian_diffuse for _, c in components(make_model(own)) if c.has_diffuse):
+        return {}  # the same BRDFs: a lobe's own Lambertian in place of lambert's
+    return {"terms": {"own": own, "published": published}}
+
+
 def _own_vs_published(entries, loss: str, unpaired: int) -> dict:
     rows, errors = [], []
     for e in entries:
         for p in e["published"]:
             base = {"material": e["material"], "model": e["spec"], "published_spec": p["spec"],
                     "published_model": p["model"], "file": p["file"], "source": p["source"],
-                    "form_differs": p["form"]}
+                    "form_differs": {**p["form"], **_terms_differ(e["spec"], p["spec"])}}
             if "error" in p:
                 errors.append({**base, "error": p["error"]})
                 continue

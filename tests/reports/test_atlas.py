@@ -183,6 +183,8 @@ def test_own_against_published_where_the_answer_is_known(atlas, tables, publishe
     rows = {(r["material"], r["model"]): r for r in section["rows"]}
     assert set(rows) == {("gold-metallic-paint", "ward"), ("pink-felt", "ward"),
                          ("red-plastic", "blinn-phong")}
+    # Ward's and Blinn-Phong's own Lambertian stands for the published fit's: the same terms
+    assert not any("terms" in r["form_differs"] for r in rows.values())
     assert rows["gold-metallic-paint", "ward"]["published_loss"] < 1e-20
     assert not rows["gold-metallic-paint", "ward"]["not_worse"]
     assert rows["pink-felt", "ward"]["not_worse"] and rows["red-plastic", "blinn-phong"][
@@ -203,6 +205,18 @@ def test_own_against_published_where_the_answer_is_known(atlas, tables, publishe
                                                 rel=1e-9)
         assert row["published_loss"] == pytest.approx(on_table(fits[m]), rel=1e-9, abs=1e-30)
         assert row["not_worse"] == (row["own_loss"] <= row["published_loss"] * (1 + 1e-6))
+
+
+def test_a_published_fit_with_other_terms_is_marked_as_another_form():
+    """Ngan's Ashikhmin-Shirley is a Lambertian beside the lobe; brdfkit fits the paper's
+    model, whose coupled diffuse term takes the Lambertian's place (atlas.counterpart)."""
+    from brdfkit.reports.atlas import counterpart
+    from brdfkit.reports.atlas_sections import _terms_differ
+
+    own = counterpart("lambert+ashikhmin-shirley", {"ashikhmin-shirley": "ashikhmin-shirley"})
+    assert _terms_differ(own, "lambert+ashikhmin-shirley") == {
+        "terms": {"own": "ashikhmin-shirley", "published": "lambert+ashikhmin-shirley"}}
+    assert _terms_differ("lambert+microfacet", "lambert+microfacet") == {}
 
 
 def test_selection_validity_and_time_from_the_store(atlas):
