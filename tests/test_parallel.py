@@ -161,7 +161,7 @@ print(worst)
 """
 
 
-SAMPLE = ("ggx",)
+SAMPLE = ("blinn-phong",)
 
 
 @pytest.mark.parametrize("names", [
