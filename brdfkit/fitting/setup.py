@@ -5,10 +5,14 @@ and the user's fixes, starts, bounds and ties.
 vary / bounds / tie (lmfit's semantics, :mod:`brdfkit.params`), and the notes that say
 why, in this order (a later step overrides an earlier one):
 
-1. **One diffuse term.** A sum never carries two: a pure diffuse model (Lambert,
-   Oren-Nayar) beside a lobe that has its own diffuse term (Blinn-Phong's kd) is dropped
-   (its albedo fixed at 0); of two lobes with diffuse terms the first keeps its own; two
-   pure diffuse models are refused.
+1. **One diffuse term.** A sum never carries two. A Lambert beside a lobe whose own
+   diffuse term is a Lambertian too (Blinn-Phong's kd) is redundant and dropped (its
+   albedo fixed at 0). A pure diffuse model beside a lobe whose own term is another
+   function (``lambertian_diffuse`` False: Ashikhmin-Shirley's coupled term), or an
+   Oren-Nayar beside any lobe, is what the sum asks for: it is kept and the lobe's own
+   term fixed at 0 (``lambert+ashikhmin-shirley`` is then Ngan et al.'s form of the
+   model). Of two lobes with diffuse terms the first keeps its own; two pure diffuse
+   models are refused.
 2. **Parameters the settings ignore** (a Fresnel input another Fresnel term reads,
    ``BRDFModel.unused_parameters``) are fixed: the data cannot determine them.
 3. **Physical constraints** (``constrained``; by default where the model is physically
@@ -132,12 +136,16 @@ def _one_diffuse_term(model) -> list[str]:
     if len(pure) > 1:
         raise BRDFKitError(f"{model.spec}: {' and '.join(c.name for _, c in pure)} are both "
                            "diffuse terms; a sum carries one: fit one of them")
-    keep = lobes[0]
+    redundant = not pure or (pure[0][1].lambertian_diffuse
+                             and lobes[0][1].lambertian_diffuse)
+    keep = lobes[0] if redundant else pure[0]
     dropped = [pc for pc in carriers if pc != keep]
     for p, c in dropped:
         name = p + c.diffuse_parameter
         model.params[name] = 0.0
         model.params.parameter(name).vary = False
-    return [f"one diffuse term: {keep[1].name} has its own ({keep[0]}{keep[1].diffuse_parameter}"
-            f"); dropped " + ", ".join(f"{p}{c.diffuse_parameter}" for p, c in dropped)
-            + " (fixed at 0)"]
+    kept = f"{keep[0]}{keep[1].diffuse_parameter}"
+    why = (f"{keep[1].name} has its own ({kept})" if redundant else
+           f"{keep[1].name} ({kept}) in place of the lobe's own, another function")
+    return [f"one diffuse term: {why}; dropped "
+            + ", ".join(f"{p}{c.diffuse_parameter}" for p, c in dropped) + " (fixed at 0)"]

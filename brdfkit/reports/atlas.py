@@ -30,7 +30,10 @@ No per-material report is written: ``brdfkit compare TABLE`` makes one on demand
 a lobe without a diffuse term beside ``lambert``) of every registered model that a
 published fit maps onto (Ngan's Ward, Blinn-Phong, Lafortune, Ashikhmin-Shirley,
 Cook-Torrance as the generic microfacet model, He; Löw's Cook-Torrance, smooth-surface and
-microfacet models; Bagher's SGD), and GGX.
+microfacet models; Bagher's SGD), and GGX; and, for a model whose own diffuse term is not a
+Lambertian (Ashikhmin-Shirley's coupled term), also the published form, ``lambert`` + the
+model (brdfkit.fitting.setup keeps the Lambertian and fixes the model's own term at 0), so
+that its fits are set against the published ones in the same form.
 """
 
 from __future__ import annotations
@@ -62,8 +65,11 @@ from brdfkit.reports.compare import (
 )
 from brdfkit.reports.run import _is_table, _json
 
-DEFAULT_MODELS = default_models([name for name in model_names()
-                                 if REGISTRY[name].published_fits or name == GGXModel.name])
+_PUBLISHED = [name for name in model_names()
+              if REGISTRY[name].published_fits or name == GGXModel.name]
+DEFAULT_MODELS = default_models(_PUBLISHED) + tuple(
+    f"lambert+{name}" for name in _PUBLISHED if REGISTRY[name].has_diffuse
+    and not REGISTRY[name].lambertian_diffuse and not REGISTRY[name].diffuse_only)
 """The models an atlas fits by default (module doc)."""
 CACHE_SUFFIX = ".atlas.json"
 """Beside a fit ``….json`` in ``OUT/fits/``: what :class:`Analyser` computed from it."""
@@ -107,9 +113,11 @@ def expand_inputs(inputs) -> list[Path]:
 def counterpart(spec: str, fitted) -> str | None:
     """The spec among ``fitted`` whose fit a published fit mapped onto ``spec`` is set
     against: ``spec`` itself, else ``spec`` without its pure diffuse term where another term
-    carries its own diffuse term (``lambert+ashikhmin-shirley``: brdfkit's fit drops that
-    Lambertian, brdfkit.fitting.setup, so the fit of the lobe's model alone is the same
-    fit); None where none was fitted. ``fitted`` maps normalized specs to the given ones."""
+    carries its own diffuse term (``ward`` for ``lambert+ward``: brdfkit.fitting.setup drops
+    a Lambertian beside a lobe with its own, so the two fit the same BRDFs; for
+    ``ashikhmin-shirley``, whose own term is another function, the atlas marks the pair as
+    another form, :func:`brdfkit.reports.atlas_sections._terms_differ`); None where none
+    was fitted. ``fitted`` maps normalized specs to the given ones."""
     if spec in fitted:
         return fitted[spec]
     from brdfkit.fitting.setup import components

@@ -131,6 +131,28 @@ def test_one_diffuse_term():
         prepare(make_model("lambert+oren-nayar"))
 
 
+def test_a_lambertian_beside_a_lobe_with_another_diffuse_term_is_kept():
+    """Ashikhmin-Shirley's coupled diffuse term is not a Lambertian: lambert + the model is
+    Ngan et al.'s form (a Lambertian beside the lobe, rd = 0), and Oren-Nayar beside
+    Blinn-Phong is the diffuse term that sum asks for."""
+    model, notes, _ = prepare(make_model("lambert+ashikhmin-shirley"))
+    assert model.params.parameter("lambert.albedo").vary
+    assert model.params["ashikhmin-shirley.rd"].numbers() == pytest.approx([0.0])
+    assert not model.params.parameter("ashikhmin-shirley.rd").vary
+    assert notes[0] == ("one diffuse term: lambert (lambert.albedo) in place of the lobe's own, "
+                        "another function; dropped ashikhmin-shirley.rd (fixed at 0)")
+    model, _, _ = prepare(make_model("oren-nayar+blinn-phong"))
+    assert model.params.parameter("oren-nayar.albedo").vary
+    assert not model.params.parameter("blinn-phong.kd").vary
+    # a table made by that form (the NganAshikhminShirley mapping) is fitted to its noise
+    truth = make_model("lambert+ashikhmin-shirley", {"albedo": "0.3,0.2,0.1", "rd": 0.0,
+                                                     "rs": 0.05, "nu": 60.0, "nv": 60.0})
+    table = noisy_table(truth, n=400, noise=0.0, seed=3)
+    result = fit(make_model("lambert+ashikhmin-shirley"), table, loss="l2", seed=0)
+    assert result.params["lambert.albedo"].numbers() == pytest.approx([0.3, 0.2, 0.1], rel=1e-3)
+    assert result.params["ashikhmin-shirley.nu"] == pytest.approx(60.0, rel=1e-3)
+
+
 def test_fresnel_parameters_only_where_used():
     ggx, notes, constrained = prepare(make_model("ggx"))
     assert constrained and ggx.params["fresnel"] == "schlick"
