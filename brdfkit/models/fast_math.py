@@ -1,5 +1,5 @@
-"""exp, expm1, log, pow and acos in arithmetic, bit operations and at most one division or
-sqrt, for the compiled kernels: a loop that calls them vectorizes.
+"""exp, expm1, log, pow, acos and atan2 (of s >= 0) in arithmetic, bit operations and at most
+one division or sqrt, for the compiled kernels: a loop that calls them vectorizes.
 
 Why: numba here has no SVML (PyPI's llvmlite is built without it), so each ``np.exp``,
 ``np.log``, ``**`` or ``np.arccos`` in a kernel is a scalar libm call, which keeps LLVM
@@ -205,8 +205,21 @@ def fast_acos(x, real):
     return a if x >= real(0) else real(np.pi) - a
 
 
+def fast_polar_angle(s, c, real):
+    """atan2(s, c) for s >= 0 (:func:`brdfkit.terms.namespace.polar_angle`): with u = s/r,
+    v = c/r on the unit circle, a = asin(u) = u + u R(u²) where u <= 1/2 (θ <= 30° or
+    θ >= 150°, where acos(v) would lose the digits of θ, or of π - θ), so θ = a or π - a,
+    else acos(v); all are computed and one is selected, so that a loop calling it
+    vectorizes."""
+    r = np.sqrt(s * s + c * c)
+    u, v = s / r, c / r
+    a = u + u * asin_rational(u * u, real)
+    near_axis = a if v > real(0) else real(np.pi) - a
+    return near_axis if u <= real(0.5) else fast_acos(v, real)
+
+
 FUNCTIONS = (_exp_poly, _reduce, _two_to, fast_exp, fast_expm1, fast_log, fast_pow,
-             asin_rational, acos01, fast_acos)
+             asin_rational, acos01, fast_acos, fast_polar_angle)
 """Every function of this module, in the order a kernel passes them to ``compile_kernels``'s
 ``inline`` (each calls only those before it)."""
 

@@ -37,6 +37,7 @@ import os
 import numpy as np
 
 from brdfkit.brdf import NORM2_TOLERANCE, as_rows, check_unit
+from brdfkit.models import fast_math
 from brdfkit.parallel import FAST_MATH, compile_kernels
 from brdfkit.terms.distribution import formulas
 from brdfkit.terms.fresnel import conductor_reflectance, dielectric_rs_rp, schlick_reflectance
@@ -229,6 +230,28 @@ def _erf_for_numba():
     overload(erf)(lambda x: lambda x: math.erf(x))
 
 
+@functools.cache
+def _polar_angle_for_numba():
+    """brdfkit.terms.namespace.polar_angle (the Gaussian D's θh) read by numba as
+    :func:`brdfkit.models.fast_math.fast_polar_angle` in the argument's precision: libm's
+    atan2 kept the loop around it scalar (torrance-sparrow took 3.6x ggx's time)."""
+    from numba import types
+    from numba.extending import overload
+
+    from brdfkit.terms.namespace import polar_angle
+
+    fast = dict(fast_math.inline())["fast_polar_angle"]
+
+    def in_float32(s, c):
+        return fast(s, c, np.float32)
+
+    def in_float64(s, c):
+        return fast(s, c, np.float64)
+
+    overload(polar_angle)(lambda s, c: in_float32 if isinstance(s, types.Float)
+                          and s.bitwidth == 32 else in_float64)
+
+
 def _d_dispatch(numba, forms):
     """``run(code, hx, hy, hz, c0, c1, lobe, m, real)``: lobe[q] *= D(h_q) for q < m, with D
     the formula ``forms[code]``; an if/else chain over ``forms``, each branch one inlined
@@ -377,6 +400,7 @@ def _microfacet(d_forms, lambda_forms):
     import numba
 
     _erf_for_numba()
+    _polar_angle_for_numba()
     terms = [v_cavity_g, smith_g, smith_correlated_g, schlick_reflectance, dielectric_rs_rp,
              conductor_reflectance]
     return compile_kernels(
@@ -385,4 +409,4 @@ def _microfacet(d_forms, lambda_forms):
                 ("apply_d", _d_dispatch(numba, d_forms)),
                 ("apply_lambda", _lambda_dispatch(numba, lambda_forms))],
         fastmath=FAST_MATH - {"reassoc"}, rows=3,  # see FAST_MATH
-        depends=d_forms + lambda_forms)[0]
+        depends=(*d_forms, *lambda_forms, fast_math.fast_polar_angle))[0]

@@ -68,7 +68,7 @@ import numpy as np
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.geometry import dot, normalize
-from brdfkit.terms.namespace import dawsn, erf, erfinv, wofz
+from brdfkit.terms.namespace import dawsn, erf, erfinv, polar_angle, wofz
 
 SQRT_PI = np.sqrt(np.pi)
 BECKMANN_G1 = ("exact", "walter2007")
@@ -102,8 +102,8 @@ def blinn_d(x, y, z, exponent, unused, real=np.float64):
 
 def gaussian_d(x, y, z, m, norm, real=np.float64):
     """C exp(-(θh/m)²) with c0, c1 = m, C, and θh = atan2(sin, cos) (accurate near θh = 0,
-    where arccos(z) is not)."""
-    t = np.arctan2(np.sqrt(x * x + y * y), z) / m
+    where arccos(z) is not; :func:`brdfkit.terms.namespace.polar_angle`)."""
+    t = polar_angle(np.sqrt(x * x + y * y), z) / m
     return norm * np.exp(-t * t)
 
 

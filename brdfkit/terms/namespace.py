@@ -65,6 +65,14 @@ def wofz(z):
     return _special().wofz(z)
 
 
+def polar_angle(s, c):
+    """θ = atan2(s, c) for s >= 0, the angle from the axis of a direction whose sin θ and
+    cos θ are proportional to s and c: numpy's arctan2 here; the compiled kernels read it
+    as a form that vectorizes (:func:`brdfkit.models.fast_math.fast_polar_angle`), and
+    :func:`on` as the namespace's ``arctan2``."""
+    return np.arctan2(s, c)
+
+
 def _real64(x):
     return np.asarray(x, np.float64) if isinstance(x, np.ndarray) else np.float64(x)
 
@@ -82,7 +90,7 @@ def on(formula, ns):
         return formula
     key = (formula, id(ns))
     if key not in _REBOUND:
-        scope = dict(formula.__globals__, np=ns, erf=ns.erf)
+        scope = dict(formula.__globals__, np=ns, erf=ns.erf, polar_angle=ns.arctan2)
         _REBOUND[key] = types.FunctionType(formula.__code__, scope, formula.__name__,
                                            formula.__defaults__, formula.__closure__)
     return _REBOUND[key]

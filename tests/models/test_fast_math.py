@@ -151,3 +151,23 @@ def test_special_values(real):
         x = np.array([0.0, 0.0, 1.0, 2.0, 2.0, -1.0, inf, nan], real)
         y = np.array([2.0, -2.0, 50.0, 1e4, -1e4, 0.5, 1.0, 1.0], real)
         np.testing.assert_array_equal(run("pow", x, y), np.power(x, y))
+
+
+@pytest.mark.parametrize("real", [np.float64, np.float32])
+def test_polar_angle_matches_arctan2_to_the_ulp(real):
+    """fast_polar_angle (the Gaussian D's θh in the kernels) against numpy's arctan2 over
+    θ from 1e-12 rad to π, through the asin branch (θ <= 30°) and the acos one."""
+    from brdfkit.models.kernels import _polar_angle_for_numba
+    from brdfkit.parallel import _numba
+    from brdfkit.terms.namespace import polar_angle
+
+    _polar_angle_for_numba()
+    numba = _numba()
+    run_it = numba.njit(lambda s, c: polar_angle(s, c))
+    theta = np.concatenate([np.geomspace(1e-12, 1e-2, 400), np.linspace(1e-2, np.pi, 4000)])
+    scale = np.geomspace(1e-3, 1e3, theta.size)  # s and c need not be on the unit circle
+    s, c = (scale * np.sin(theta)).astype(real), (scale * np.cos(theta)).astype(real)
+    got = np.array([run_it(a, b) for a, b in zip(s, c, strict=True)])
+    want = np.arctan2(s.astype(np.float64), c.astype(np.float64))
+    ulp = np.spacing(np.abs(want).astype(real)).astype(np.float64)
+    assert np.max(np.abs(got - want) / ulp) <= 4
