@@ -231,25 +231,37 @@ def _erf_for_numba():
 
 
 @functools.cache
-def _polar_angle_for_numba():
-    """brdfkit.terms.namespace.polar_angle (the Gaussian D's θh) read by numba as
-    :func:`brdfkit.models.fast_math.fast_polar_angle` in the argument's precision: libm's
-    atan2 kept the loop around it scalar (torrance-sparrow took 3.6x ggx's time)."""
+def _vectorizable_forms_for_numba():
+    """The term formulas' brdfkit.terms.namespace.exp and polar_angle (the Beckmann and
+    Gaussian D) read by numba as :func:`brdfkit.models.fast_math.fast_exp` and
+    :func:`~brdfkit.models.fast_math.fast_polar_angle` in the argument's precision: libm's
+    exp and atan2 kept the loop around them scalar (torrance-sparrow took 3.6x ggx's
+    time)."""
     from numba import types
     from numba.extending import overload
 
-    from brdfkit.terms.namespace import polar_angle
+    from brdfkit.terms import namespace
 
-    fast = dict(fast_math.inline())["fast_polar_angle"]
+    fast = dict(fast_math.inline())
+    fast_exp, fast_polar = fast["fast_exp"], fast["fast_polar_angle"]
 
-    def in_float32(s, c):
-        return fast(s, c, np.float32)
+    def exp32(x):
+        return fast_exp(x, np.float32)
 
-    def in_float64(s, c):
-        return fast(s, c, np.float64)
+    def exp64(x):
+        return fast_exp(x, np.float64)
 
-    overload(polar_angle)(lambda s, c: in_float32 if isinstance(s, types.Float)
-                          and s.bitwidth == 32 else in_float64)
+    def polar32(s, c):
+        return fast_polar(s, c, np.float32)
+
+    def polar64(s, c):
+        return fast_polar(s, c, np.float64)
+
+    def single(x):
+        return isinstance(x, types.Float) and x.bitwidth == 32
+
+    overload(namespace.exp)(lambda x: exp32 if single(x) else exp64)
+    overload(namespace.polar_angle)(lambda s, c: polar32 if single(s) else polar64)
 
 
 def _d_dispatch(numba, forms):
@@ -400,7 +412,7 @@ def _microfacet(d_forms, lambda_forms):
     import numba
 
     _erf_for_numba()
-    _polar_angle_for_numba()
+    _vectorizable_forms_for_numba()
     terms = [v_cavity_g, smith_g, smith_correlated_g, schlick_reflectance, dielectric_rs_rp,
              conductor_reflectance]
     return compile_kernels(
@@ -409,4 +421,4 @@ def _microfacet(d_forms, lambda_forms):
                 ("apply_d", _d_dispatch(numba, d_forms)),
                 ("apply_lambda", _lambda_dispatch(numba, lambda_forms))],
         fastmath=FAST_MATH - {"reassoc"}, rows=3,  # see FAST_MATH
-        depends=(*d_forms, *lambda_forms, fast_math.fast_polar_angle))[0]
+        depends=(*d_forms, *lambda_forms, fast_math.fast_exp, fast_math.fast_polar_angle))[0]

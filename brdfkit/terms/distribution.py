@@ -68,7 +68,7 @@ import numpy as np
 
 from brdfkit.errors import BRDFKitError
 from brdfkit.geometry import dot, normalize
-from brdfkit.terms.namespace import dawsn, erf, erfinv, polar_angle, wofz
+from brdfkit.terms.namespace import dawsn, erf, erfinv, exp, polar_angle, wofz
 
 SQRT_PI = np.sqrt(np.pi)
 BECKMANN_G1 = ("exact", "walter2007")
@@ -90,7 +90,7 @@ def beckmann_d(x, y, z, inv_au, inv_av, real=np.float64):
     above 1e-18 (D is 0 there in float64 too) so that z⁴ cannot underflow to 0/0 in float32."""
     sx, sy = x * inv_au, y * inv_av
     z2 = np.maximum(z * z, real(1e-18))
-    return np.exp(-(sx * sx + sy * sy) / z2) * (inv_au * inv_av) / (real(np.pi) * z2 * z2)
+    return exp(-(sx * sx + sy * sy) / z2) * (inv_au * inv_av) / (real(np.pi) * z2 * z2)
 
 
 def blinn_d(x, y, z, exponent, unused, real=np.float64):
@@ -104,7 +104,7 @@ def gaussian_d(x, y, z, m, norm, real=np.float64):
     """C exp(-(θh/m)²) with c0, c1 = m, C, and θh = atan2(sin, cos) (accurate near θh = 0,
     where arccos(z) is not; :func:`brdfkit.terms.namespace.polar_angle`)."""
     t = polar_angle(np.sqrt(x * x + y * y), z) / m
-    return norm * np.exp(-t * t)
+    return norm * exp(-t * t)
 
 
 def ggx_lambda(t, real=np.float64):

@@ -65,6 +65,13 @@ def wofz(z):
     return _special().wofz(z)
 
 
+def exp(x):
+    """numpy's exp, for the term formulas whose loops should vectorize when compiled: the
+    kernels read it as :func:`brdfkit.models.fast_math.fast_exp` (libm's exp keeps a loop
+    scalar), :func:`on` as the namespace's ``exp``."""
+    return np.exp(x)
+
+
 def polar_angle(s, c):
     """θ = atan2(s, c) for s >= 0, the angle from the axis of a direction whose sin θ and
     cos θ are proportional to s and c: numpy's arctan2 here; the compiled kernels read it
@@ -90,7 +97,8 @@ def on(formula, ns):
         return formula
     key = (formula, id(ns))
     if key not in _REBOUND:
-        scope = dict(formula.__globals__, np=ns, erf=ns.erf, polar_angle=ns.arctan2)
+        scope = dict(formula.__globals__, np=ns, erf=ns.erf, exp=ns.exp,
+                     polar_angle=ns.arctan2)
         _REBOUND[key] = types.FunctionType(formula.__code__, scope, formula.__name__,
                                            formula.__defaults__, formula.__closure__)
     return _REBOUND[key]

@@ -157,11 +157,11 @@ def test_special_values(real):
 def test_polar_angle_matches_arctan2_to_the_ulp(real):
     """fast_polar_angle (the Gaussian D's θh in the kernels) against numpy's arctan2 over
     θ from 1e-12 rad to π, through the asin branch (θ <= 30°) and the acos one."""
-    from brdfkit.models.kernels import _polar_angle_for_numba
+    from brdfkit.models.kernels import _vectorizable_forms_for_numba
     from brdfkit.parallel import _numba
     from brdfkit.terms.namespace import polar_angle
 
-    _polar_angle_for_numba()
+    _vectorizable_forms_for_numba()
     numba = _numba()
     run_it = numba.njit(lambda s, c: polar_angle(s, c))
     theta = np.concatenate([np.geomspace(1e-12, 1e-2, 400), np.linspace(1e-2, np.pi, 4000)])
