@@ -56,6 +56,8 @@ def test_every_model_declares_what_the_readers_need():
         assert cls.family in ("physically based", "empirical"), name
         assert cls.reference and cls.normalization, name
         assert cls.diffuse_partner is None or cls.diffuse_partner in REGISTRY, name
+        assert cls.published_partner is None or (cls.published_partner in REGISTRY
+                                                 and not cls.lambertian_diffuse), name
         assert "References" in cls.__doc__ and "Parameters" in cls.__doc__, name
         pieces = cls().export_pieces()
         assert pieces and all(p["kind"] in ("diffuse", "lobe") for p in pieces), name

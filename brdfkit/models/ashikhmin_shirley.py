@@ -69,6 +69,7 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     has_diffuse = True
     diffuse_parameter = "rd"
     lambertian_diffuse = False  # the coupled term of Eq. 5
+    published_partner = "lambert"  # NganAshikhminShirley: a Lambertian beside the lobe
     isotropic_ties = {"nv": "nu"}
     title = "Ashikhmin-Shirley (anisotropic Phong)"
     reference = ("M. Ashikhmin, P. Shirley, 2000, An Anisotropic Phong BRDF Model, "

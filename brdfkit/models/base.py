@@ -45,6 +45,10 @@ class BRDFModel:
     """Whether the model has a diffuse term of its own (or is one)."""
     diffuse_parameter: ClassVar[str | None] = None
     """The parameter that scales the model's diffuse term (``kd``, ``rd``, ``albedo``)."""
+    published_partner: ClassVar[str | None] = None
+    """The diffuse model that published fits put beside this model in place of its own
+    diffuse term, where that term is another function (Ngan et al.'s Lambertian beside
+    Ashikhmin-Shirley's lobe): an atlas fits that form too. None elsewhere."""
     lambertian_diffuse: ClassVar[bool] = True
     """Whether that diffuse term is a Lambertian (``kd/π``), so that the model and
     ``lambert`` + the model describe the same BRDFs; False for Oren-Nayar's, Burley's and

@@ -30,10 +30,11 @@ No per-material report is written: ``brdfkit compare TABLE`` makes one on demand
 a lobe without a diffuse term beside ``lambert``) of every registered model that a
 published fit maps onto (Ngan's Ward, Blinn-Phong, Lafortune, Ashikhmin-Shirley,
 Cook-Torrance as the generic microfacet model, He; Löw's Cook-Torrance, smooth-surface and
-microfacet models; Bagher's SGD), and GGX; and, for a model whose own diffuse term is not a
-Lambertian (Ashikhmin-Shirley's coupled term), also the published form, ``lambert`` + the
-model (brdfkit.fitting.setup keeps the Lambertian and fixes the model's own term at 0), so
-that its fits are set against the published ones in the same form.
+microfacet models; Bagher's SGD), and GGX; and, for a model whose published fits put a
+diffuse model beside it in place of its own diffuse term (``published_partner``:
+Ashikhmin-Shirley's coupled term), also that published form (brdfkit.fitting.setup keeps
+the partner and fixes the model's own term at 0), so that its fits are set against the
+published ones in the same form.
 """
 
 from __future__ import annotations
@@ -68,8 +69,8 @@ from brdfkit.reports.run import _is_table, _json
 _PUBLISHED = [name for name in model_names()
               if REGISTRY[name].published_fits or name == GGXModel.name]
 DEFAULT_MODELS = default_models(_PUBLISHED) + tuple(
-    f"lambert+{name}" for name in _PUBLISHED if REGISTRY[name].has_diffuse
-    and not REGISTRY[name].lambertian_diffuse and not REGISTRY[name].diffuse_only)
+    f"{REGISTRY[name].published_partner}+{name}" for name in _PUBLISHED
+    if REGISTRY[name].published_partner)
 """The models an atlas fits by default (module doc)."""
 CACHE_SUFFIX = ".atlas.json"
 """Beside a fit ``….json`` in ``OUT/fits/``: what :class:`Analyser` computed from it."""
