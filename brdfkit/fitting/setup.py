@@ -11,8 +11,9 @@ why, in this order (a later step overrides an earlier one):
    function (``lambertian_diffuse`` False: Ashikhmin-Shirley's coupled term), or an
    Oren-Nayar beside any lobe, is what the sum asks for: it is kept and the lobe's own
    term fixed at 0 (``lambert+ashikhmin-shirley`` is then Ngan et al.'s form of the
-   model). Of two lobes with diffuse terms the first keeps its own; two pure diffuse
-   models are refused.
+   model, whose lobe scale ``ks`` varies too: ``BRDFModel.published_free``). Of two
+   lobes with diffuse terms the first keeps its own; two pure diffuse models are
+   refused.
 2. **Parameters the settings ignore** (a Fresnel input another Fresnel term reads,
    ``BRDFModel.unused_parameters``) are fixed: the data cannot determine them.
 3. **Physical constraints** (``constrained``; by default where the model is physically
@@ -144,6 +145,9 @@ def _one_diffuse_term(model) -> list[str]:
         name = p + c.diffuse_parameter
         model.params[name] = 0.0
         model.params.parameter(name).vary = False
+        if c.published_partner == keep[1].name:  # the published form: its scale varies
+            for free in c.published_free:
+                model.params.parameter(p + free).vary = True
     kept = f"{keep[0]}{keep[1].diffuse_parameter}"
     why = (f"{keep[1].name} has its own ({kept})" if redundant else
            f"{keep[1].name} ({kept}) in place of the lobe's own, another function")

@@ -50,8 +50,9 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     (their NganAshikhminShirley(albedo=B, ...) is ks = B with rd = 0 beside a Lambert
     term); ρ_d keeps the paper's (1 - rs) coupling. A fit keeps ks fixed unless asked to
     vary it (with ks free, ks and rs differ only through the Fresnel term's grazing rise
-    and are nearly degenerate). Isotropic when nu = nv. The paper designs ρ_d so that
-    diffuse and specular energy are coupled.
+    and are nearly degenerate), except in ``lambert+ashikhmin-shirley``, Ngan's form,
+    where ks is their B and varies (brdfkit.fitting.setup). Isotropic when nu = nv. The
+    paper designs ρ_d so that diffuse and specular energy are coupled.
 
     Sampling follows the paper's Eqs. 9-10: the half vector from
 
@@ -70,6 +71,7 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
     diffuse_parameter = "rd"
     lambertian_diffuse = False  # the coupled term of Eq. 5
     published_partner = "lambert"  # NganAshikhminShirley: a Lambertian beside the lobe
+    published_free = ("ks",)  # ... scaled by its albedo B
     isotropic_ties = {"nv": "nu"}
     title = "Ashikhmin-Shirley (anisotropic Phong)"
     reference = ("M. Ashikhmin, P. Shirley, 2000, An Anisotropic Phong BRDF Model, "

@@ -49,6 +49,10 @@ class BRDFModel:
     """The diffuse model that published fits put beside this model in place of its own
     diffuse term, where that term is another function (Ngan et al.'s Lambertian beside
     Ashikhmin-Shirley's lobe): an atlas fits that form too. None elsewhere."""
+    published_free: ClassVar[tuple[str, ...]] = ()
+    """Parameters that the model's own form keeps fixed and its published form beside
+    ``published_partner`` fits (Ngan et al.'s albedo B, Ashikhmin-Shirley's ``ks``):
+    brdfkit.fitting.setup frees them in that sum."""
     lambertian_diffuse: ClassVar[bool] = True
     """Whether that diffuse term is a Lambertian (``kd/π``), so that the model and
     ``lambert`` + the model describe the same BRDFs; False for Oren-Nayar's, Burley's and

@@ -139,6 +139,9 @@ def test_a_lambertian_beside_a_lobe_with_another_diffuse_term_is_kept():
     assert model.params.parameter("lambert.albedo").vary
     assert model.params["ashikhmin-shirley.rd"].numbers() == pytest.approx([0.0])
     assert not model.params.parameter("ashikhmin-shirley.rd").vary
+    assert model.params.parameter("ashikhmin-shirley.ks").vary  # Ngan's albedo B
+    alone, _, _ = prepare(make_model("ashikhmin-shirley"))
+    assert not alone.params.parameter("ks").vary  # the paper's model: ks = 1
     assert notes[0] == ("one diffuse term: lambert (lambert.albedo) in place of the lobe's own, "
                         "another function; dropped ashikhmin-shirley.rd (fixed at 0)")
     model, _, _ = prepare(make_model("oren-nayar+blinn-phong"))
@@ -146,11 +149,14 @@ def test_a_lambertian_beside_a_lobe_with_another_diffuse_term_is_kept():
     assert not model.params.parameter("blinn-phong.kd").vary
     # a table made by that form (the NganAshikhminShirley mapping) is fitted to its noise
     truth = make_model("lambert+ashikhmin-shirley", {"albedo": "0.3,0.2,0.1", "rd": 0.0,
-                                                     "rs": 0.05, "nu": 60.0, "nv": 60.0})
+                                                     "rs": 0.05, "nu": 60.0, "nv": 60.0,
+                                                     "ks": 3.0})
     table = noisy_table(truth, n=400, noise=0.0, seed=3)
     result = fit(make_model("lambert+ashikhmin-shirley"), table, loss="l2", seed=0)
     assert result.params["lambert.albedo"].numbers() == pytest.approx([0.3, 0.2, 0.1], rel=1e-3)
     assert result.params["ashikhmin-shirley.nu"] == pytest.approx(60.0, rel=1e-3)
+    f, r = result.eval(table.wi, table.wo), table.values
+    assert np.sqrt(np.mean((f - r) ** 2) / np.mean(r**2)) < 1e-3
 
 
 def test_fresnel_parameters_only_where_used():
