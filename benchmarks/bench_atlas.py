@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_batch_load import dask_cluster  # noqa: E402
-from common import cpu_name  # noqa: E402
+from common import cpu_name, write_results  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "atlas.json"
 STANDIN = ROOT.parent / "shared" / "tools" / "merl_standin.py"
@@ -106,14 +106,9 @@ def main(argv=None) -> int:
                 results["dask"] = {"address": address, **timed_atlas(
                     tables, models, work / "dask", scheduler=address)}
             print("dask", json.dumps(results["dask"]), flush=True)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=1))
-    for name in ("local", "dask"):
-        if name in results:
-            r = results[name]
-            print(f"{name}: {len(tables)} materials x {len(models)} models, {r['wall_s']:.0f} s "
-                  f"wall, per-fit median {r['fit_median_s']:.2f} s")
-    print(f"written {args.out}")
+    write_results(args.out, results, lambda r: (
+        f"{len(tables)} materials x {len(models)} models, {r['wall_s']:.0f} s wall, "
+        f"per-fit median {r['fit_median_s']:.2f} s"))
     return 0
 
 

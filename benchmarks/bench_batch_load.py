@@ -43,7 +43,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from common import cpu_name  # noqa: E402
+from common import cpu_name, write_results  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results" / "batch_load.json"
 MODELS = ("phong", "blinn-phong", "ward")
@@ -299,14 +299,9 @@ def main(argv=None) -> int:
 
             results["dask_version"] = distributed.__version__
             results["dask"] = run_dask(tables, work, rng)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=1))
-    for name in ("local", "dask"):
-        if name in results:
-            r = results[name]
-            print(f"{name}: {r['results_done']} of {r['expected']} results, lost {r['lost']}, "
-                  f"duplicated {r['duplicated']}, {r['wall_s']:.0f} s")
-    print(f"written {args.out}")
+    write_results(args.out, results, lambda r: (
+        f"{r['results_done']} of {r['expected']} results, lost {r['lost']}, "
+        f"duplicated {r['duplicated']}, {r['wall_s']:.0f} s"))
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import subprocess
 import sys
 import time
@@ -59,3 +60,14 @@ def other_core_busy(busy: bool = True):
     finally:
         loop.kill()
         loop.wait()
+
+
+def write_results(out, results: dict, describe) -> None:
+    """Write ``results`` as JSON to ``out`` and print one line per run ("local", "dask")
+    that it holds, ``describe(run)`` after the run's name."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=1))
+    for name in ("local", "dask"):
+        if name in results:
+            print(f"{name}: {describe(results[name])}")
+    print(f"written {out}")

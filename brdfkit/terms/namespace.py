@@ -34,35 +34,25 @@ def _special():
     return scipy.special
 
 
-def erf(x):
-    """The error function of scipy.special, which is imported at the first call: its
-    import takes about as long as the import of numpy, which every command would pay."""
-    return _special().erf(x)
+def _lazy_special(name: str, what: str):
+    """scipy.special's ``name`` behind a plain function that imports scipy.special at its
+    first call: that import takes about as long as the import of numpy, which every command
+    would pay. Each is a function of its own, so numba can overload it (the kernels read
+    ``erf`` as math.erf)."""
+    def special(x):
+        return getattr(_special(), name)(x)
+
+    special.__name__ = special.__qualname__ = name
+    special.__doc__ = f"scipy.special.{name}, {what}, imported at its first call."
+    return special
 
 
-def erfinv(x):
-    """scipy.special.erfinv, imported at its first call (as erf is)."""
-    return _special().erfinv(x)
-
-
-def dawsn(x):
-    """scipy.special.dawsn, the Dawson integral, imported at its first call (as erf is)."""
-    return _special().dawsn(x)
-
-
-def erfc(x):
-    """scipy.special.erfc, imported at its first call (as erf is)."""
-    return _special().erfc(x)
-
-
-def gammaln(x):
-    """scipy.special.gammaln, ln Γ, imported at its first call (as erf is)."""
-    return _special().gammaln(x)
-
-
-def wofz(z):
-    """scipy.special.wofz, the Faddeeva function, imported at its first call (as erf is)."""
-    return _special().wofz(z)
+erf = _lazy_special("erf", "the error function")
+erfinv = _lazy_special("erfinv", "the inverse error function")
+dawsn = _lazy_special("dawsn", "the Dawson integral")
+erfc = _lazy_special("erfc", "the complementary error function")
+gammaln = _lazy_special("gammaln", "ln Γ")
+wofz = _lazy_special("wofz", "the Faddeeva function")
 
 
 def exp(x):
