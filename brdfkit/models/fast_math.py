@@ -1,5 +1,6 @@
-"""exp, expm1, log, pow, acos and atan2 (of s >= 0) in arithmetic, bit operations and at most
-one division or sqrt, for the compiled kernels: a loop that calls them vectorizes.
+"""exp, expm1, log, pow, acos, atan2 (of s >= 0) and erfc (float64) in arithmetic, bit
+operations and a few divisions or square roots, for the compiled kernels: a loop that calls
+them vectorizes.
 
 Why: numba here has no SVML (PyPI's llvmlite is built without it), so each ``np.exp``,
 ``np.log``, ``**`` or ``np.arccos`` in a kernel is a scalar libm call, which keeps LLVM
@@ -20,7 +21,8 @@ float64, r^7 in float32: truncation below 2^-60 and 2^-27 relative), times 2^k b
 the exponent bits (in two factors, so that 2^k stays normal down to the subnormal results).
 log as fdlibm's e_log.c and e_logf.c: x = 2^k (1 + f), sqrt(2)/2 <= 1 + f < sqrt(2), from
 the bits, s = f / (2 + f), log(1 + f) = f - f²/2 + s (f²/2 + R(s²)) with fdlibm's
-minimax R. acos as fdlibm's e_acos.c (see :func:`acos01`).
+minimax R. acos as fdlibm's e_acos.c (see :func:`acos01`). erfc as fdlibm's s_erf.c (see
+:func:`fast_erfc`).
 """
 
 from __future__ import annotations
@@ -218,8 +220,75 @@ def fast_polar_angle(s, c, real):
     return near_axis if u <= real(0.5) else fast_acos(v, real)
 
 
+# fdlibm's s_erf.c (Sun Microsystems 1993), each tuple from its constant term up
+_ERX = 8.45062911510467529297e-01
+_ERF_PP = (1.28379167095512558561e-01, -3.25042107247001499370e-01,
+           -2.84817495755985104766e-02, -5.77027029648944159157e-03,
+           -2.37630166566501626084e-05)
+_ERF_QQ = (1.0, 3.97917223959155352819e-01, 6.50222499887672944485e-02,
+           5.08130628187576562776e-03, 1.32494738004321644526e-04,
+           -3.96022827877536812320e-06)
+_ERF_PA = (-2.36211856075265944077e-03, 4.14856118683748331666e-01,
+           -3.72207876035701323847e-01, 3.18346619901161753674e-01,
+           -1.10894694282396677476e-01, 3.54783043256182359371e-02,
+           -2.16637559486879084300e-03)
+_ERF_QA = (1.0, 1.06420880400844228286e-01, 5.40397917702171048937e-01,
+           7.18286544141962662868e-02, 1.26171219808761642112e-01,
+           1.36370839120290507362e-02, 1.19844998467991074170e-02)
+_ERFC_RA = (-9.86494403484714822705e-03, -6.93858572707181764372e-01,
+            -1.05586262253232909814e+01, -6.23753324503260060396e+01,
+            -1.62396669462573470355e+02, -1.84605092906711035994e+02,
+            -8.12874355063065934246e+01, -9.81432934416914548592e+00)
+_ERFC_SA = (1.0, 1.96512716674392571292e+01, 1.37657754143519042600e+02,
+            4.34565877475229228821e+02, 6.45387271733267880336e+02,
+            4.29008140027567833386e+02, 1.08635005541779435134e+02,
+            6.57024977031928170135e+00, -6.04244152148580987438e-02)
+_ERFC_RB = (-9.86494292470009928597e-03, -7.99283237680523006574e-01,
+            -1.77579549177547519889e+01, -1.60636384855821916062e+02,
+            -6.37566443368389627722e+02, -1.02509513161107724954e+03,
+            -4.83519191608651397019e+02)
+_ERFC_SB = (1.0, 3.03380607434824582924e+01, 3.25792512996573918826e+02,
+            1.53672958608443695994e+03, 3.19985821950859553908e+03,
+            2.55305040643316442583e+03, 4.74528541206955367215e+02,
+            -2.24409524465858183362e+01)
+
+
+def horner(t, c, real):
+    """c[0] + c[1] t + c[2] t² + … (Horner) for a tuple of constants c."""
+    p = real(c[len(c) - 1])
+    for j in range(len(c) - 2, -1, -1):
+        p = p * t + real(c[j])
+    return p
+
+
+def fast_erfc(x, real):
+    """erfc(x) for x >= 0 (NaN for NaN), float64 only, as fdlibm's s_erf.c computes it:
+    below 0.84375 1 - (x + x P(x²)/Q(x²)); below 1.25 1 - erx - P(s)/Q(s), s = x - 1; beyond
+    exp(-z² - 0.5625) exp((z - x)(z + x) + R(1/x²)/S(1/x²))/x, z = x with its low 32 bits
+    cleared (so that z² is exact), R/S fdlibm's (ra, sa) below 1/0.35 and (rb, sb) above;
+    0 from ~27.3 (where fdlibm's is below the smallest subnormal) to inf. All branches are
+    computed and one is selected, so that a loop calling it vectorizes (libm's erfc does
+    not)."""
+    y = horner(x * x, _ERF_PP, real) / horner(x * x, _ERF_QQ, real)
+    small = (real(1) - (x + x * y) if x < real(0.25)
+             else real(0.5) - (x * y + (x - real(0.5))))
+    s = x - real(1)
+    middle = real(1 - _ERX) - horner(s, _ERF_PA, real) / horner(s, _ERF_QA, real)
+    xl = min(max(x, real(1.25)), real(28))  # (1/x² finite where another piece is taken;
+    # erfc is 0 from 27.3)
+    s = real(1) / (xl * xl)
+    far = xl >= real(1 / 0.35)
+    r = horner(s, _ERFC_RB, real) if far else horner(s, _ERFC_RA, real)
+    q = horner(s, _ERFC_SB, real) if far else horner(s, _ERFC_SA, real)
+    z = np.int64(np.float64(xl).view(np.int64) & np.int64(-4294967296)).view(np.float64)
+    large = (fast_exp(-z * z - real(0.5625), real)
+             * fast_exp((z - xl) * (z + xl) + r / q, real) / xl)
+    v = small if x < real(0.84375) else (middle if x < real(1.25) else large)
+    return v if x == x else x
+
+
 FUNCTIONS = (_exp_poly, _reduce, _two_to, fast_exp, fast_expm1, fast_log, fast_pow,
-             asin_rational, acos01, fast_acos, fast_polar_angle)
+             asin_rational, acos01, fast_acos, fast_polar_angle, horner, fast_erfc)
 """Every function of this module, in the order a kernel passes them to ``compile_kernels``'s
 ``inline`` (each calls only those before it)."""
 

@@ -14,8 +14,9 @@ import numpy as np
 from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write, tables_dir
 from brdfkit.geometry.vectors import reflect
-from brdfkit.models import kernels, pieces
+from brdfkit.models import fast_math, kernels, pieces
 from brdfkit.models.base import BRDFModel
+from brdfkit.models.fast_math import fast_erfc, fast_exp, fast_log
 from brdfkit.models.kernels import BLOCK, CHUNK, U, not_unit
 from brdfkit.models.lobes import (
     half_vector_jacobian,
@@ -31,7 +32,7 @@ from brdfkit.spectral.bands import Bands
 from brdfkit.spectral.quantity import Spectrum
 from brdfkit.terms.distribution import distribution
 from brdfkit.terms.fresnel import conductor_index, conductor_reflectance
-from brdfkit.terms.namespace import erfc, gammaln
+from brdfkit.terms.namespace import erfc, exp, gammaln
 
 RGB_WAVELENGTHS_UM = (0.645, 0.526, 0.444)
 """λ of the R, G, B channels in µm: bbm's ``Config::wavelength()`` (backbone.h), which its
@@ -56,13 +57,6 @@ largest geometric factor (cos θ down to 1e-12 gives at most e^115)."""
 
 SAMPLING_WAVELENGTH_UM = 0.7
 """λ of the diffraction width λ/(2πτ) added to the sampler's Beckmann slope."""
-
-SLOPE_A_MAX = 6.5
-"""Where a = τ cot θ/(2σ0) exceeds this, S(θ) = 1 and K = 0 to double precision
-(:func:`slope_terms`)."""
-SMALL_F = 1e-8
-"""Below this f = (K_i + K_o)/√(8π), σ = σ0/√(1 + f²) to double precision (x = f e^{-x²/2}
-differs from f by f³/2): the kernel skips Halley's steps (:func:`roughness_from`)."""
 
 NEWTON_STEPS = 3
 """Newton steps for the saddle point (2 already give the quadrature's accuracy)."""
@@ -90,20 +84,24 @@ _SQRT_PI = math.sqrt(math.pi)
 
 
 # elementwise formulas (numpy arrays or numba scalars) -------------------------------------
-# Each is written once, with arithmetic, np.sqrt/np.log/np.exp/np.log1p/np.minimum/np.maximum
-# and scipy's erfc only, so that it runs on numpy arrays in the readable form and, compiled
-# by numba (erfc read as math.erfc), on scalars in the fused kernel (:func:`_kernels`).
+# Each is written once, with arithmetic, np.sqrt/np.minimum/np.maximum and the module-level
+# exp, log and erfc only, so that it runs on numpy arrays in the readable form (numpy's exp
+# and log, scipy's erfc) and, compiled by numba, on scalars in the fused kernel, where exp,
+# log and erfc are fast_math's (:func:`_kernels`): branch-free, so that its per-pair loop
+# vectorizes.
+log = np.log
+
+
 def slope_terms(c, sigma0, tau):
     """(K, S(θ)) of one direction, cos θ = ``c`` in (0, 1], sharing a = τ cot θ/(2σ0) and
     erfc(a): K = tan θ erfc(a) of the effective roughness (He et al. Eqs. 82-83) and the
     shadowing S = (1 - erfc(a)/2) / (Λ + 1) of Eqs. 24-25 with the errata's e^{-a²}, Λ =
     (e^{-a²}/(√π a) - erfc(a))/2 (sin θ kept above 1e-100, which only normal incidence
-    reaches: S = 1, K = 0 there). Beyond a = :data:`SLOPE_A_MAX` they are 1 and 0 in double
-    precision (erfc(a) < 4e-20), as the kernel takes them without evaluating."""
+    reaches: S = 1, K = 0 there)."""
     t = np.maximum(np.sqrt(np.maximum(1.0 - c * c, 0.0)), 1e-100) / c
     a = tau / (2 * sigma0 * t)
     e = erfc(a)
-    lam = 0.5 * (np.exp(-a * a) / (_SQRT_PI * a) - e)
+    lam = 0.5 * (exp(-a * a) / (_SQRT_PI * a) - e)
     return t * e, (1.0 - 0.5 * e) / (1.0 + lam)
 
 
@@ -117,16 +115,17 @@ def roughness_from(kk, sigma0):
     z0/σ0 the root of x e^{x²/2} = f = kk/√(8π) (Eq. 81, √(π/2) z0 = (σ0/4)(K_i + K_o)
     e^{-z0²/(2σ0²)}), by Halley's method on y = ln x for h(y) = y + e^{2y}/2 - ln f = 0,
     convex and increasing, from y0 = min(ln f, ln √(2 ln(1 + f))) (the small-f and large-f
-    roots): 3 steps reach machine precision (tested against root bracketing)."""
+    roots; ln(1 + f) rounds to 0 below f ~ 1e-16, where y0 = ln f all the same): 3 steps
+    reach machine precision (tested against root bracketing)."""
     f = kk / _SQRT_8PI
-    lf = np.log(np.maximum(f, 1e-300))
-    y = np.minimum(lf, 0.5 * np.log(2.0 * np.log1p(f) + 1e-300))
+    lf = log(np.maximum(f, 1e-300))
+    y = np.minimum(lf, 0.5 * log(2.0 * log(1.0 + f) + 1e-300))
     for _ in range(3):
-        e2 = np.exp(2.0 * y)
+        e2 = exp(2.0 * y)
         h = y + 0.5 * e2 - lf
         d1 = 1.0 + e2
         y = y - h * d1 / (d1 * d1 - h * e2)
-    return sigma0 / np.sqrt(1.0 + np.exp(2.0 * y))
+    return sigma0 / np.sqrt(1.0 + exp(2.0 * y))
 
 
 def effective_roughness(ci, co, sigma0, tau):
@@ -585,75 +584,62 @@ def _table_one(table, meta, x, y):
     return acc
 
 
-def _slope_one(c, sigma0, tau, a_scale):
-    """:func:`slope_terms` of one direction, (0, 1) without erfc beyond SLOPE_A_MAX."""
-    sin = np.sqrt(max(1.0 - c * c, 0.0))
-    if a_scale * c > SLOPE_A_MAX * sin:
-        return 0.0, 1.0
-    return slope_terms(c, sigma0, tau)
+def _exp64(x):
+    return fast_exp(x, np.float64)
 
 
-def _roughness_one(kk, sigma0):
-    """:func:`roughness_from` of one K_i + K_o: none of Halley's steps below SMALL_F, the
-    large-f start only where it can be the lesser (f > 1), and no step after one that moved
-    y by under 1e-12 (the next would move it by ~1e-36)."""
-    f = kk / _SQRT_8PI
-    if f < SMALL_F:
-        return sigma0 / np.sqrt(1.0 + f * f)
-    lf = np.log(f)
-    y = min(lf, 0.5 * np.log(2.0 * np.log1p(f) + 1e-300)) if f > 1.0 else lf
-    e2 = np.exp(2.0 * y)
-    for _ in range(3):
-        h = y + 0.5 * e2 - lf
-        d1 = 1.0 + e2
-        step = h * d1 / (d1 * d1 - h * e2)
-        y -= step
-        e2 = np.exp(2.0 * y)
-        if abs(step) < 1e-12:
-            break
-    return sigma0 / np.sqrt(1.0 + e2)
+def _log64(x):
+    return fast_log(x, np.float64)
+
+
+def _erfc64(x):
+    return fast_erfc(x, np.float64)
 
 
 def _pair_kernel(wi, wo, lk, kz, log_norm, n, k, ks, kd, sigma0, tau, mode, table, meta,
                  stol, bounds, counts, xs, ws, ratios, out, tol, real):
     """kd + ks × :func:`lobe` in the calling convention of
-    :func:`brdfkit.models.kernels.run_pairs`: per chunk of pairs, one loop over the pairs
-    (σ, S(θi) S(θo), G: erfc and exp, scalar), then per band a branch-free loop reading the
-    table (``mode`` 0; the exact sums of ``mode`` 1 and 2 per element), the few x off the
-    grid by the exact series, and one loop for F and the output."""
+    :func:`brdfkit.models.kernels.run_pairs`: per chunk of pairs, one branch-free loop over
+    the pairs (σ, S(θi) S(θo) and the geometry, in fast_math's erfc, exp and log: it
+    vectorizes; a pair below the horizon is computed with its cosines raised to 1e-300 and
+    then given the values that read the table harmlessly), then per band a branch-free loop
+    reading the table (``mode`` 0; the exact sums of ``mode`` 1 and 2 per element), the few
+    x off the grid by the exact series, and one loop for F and the output."""
     pairs, nb = U(wi.shape[0] // 3), U(kz.shape[0])
     tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
     not_units = np.zeros(tasks, np.float64)
     quarter = tau * tau / 4
-    a_scale = tau / (2 * sigma0)
     kz_min = kz.min() if nb else 1.0
     for task in prange(tasks):
-        bad = 0.0
+        bad_here = 0.0
         lsz, gq, bq = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
         pre, cd, ls = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
-        ok = np.empty(CHUNK, np.bool_)
+        ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK)
         start = task * U(BLOCK)
         for lo in range(start, min(pairs, start + U(BLOCK)), U(CHUNK)):
             m = min(pairs, lo + U(CHUNK)) - lo
             for q in range(m):  # per pair
                 i = U(3) * (lo + q)
-                bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+                bad[q] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
                 ci, co = np.float64(wi[i + U(2)]), np.float64(wo[i + U(2)])
-                ok[q] = (ci > 0.0) & (co > 0.0)
-                lsz[q], gq[q], bq[q], pre[q], cd[q] = 0.0, 1.0, 0.0, 0.0, 1.0
-                if ok[q] and mode >= 0:
-                    sx = np.float64(wi[i]) + np.float64(wo[i])
-                    sy = np.float64(wi[i + U(1)]) + np.float64(wo[i + U(1)])
-                    sz = ci + co
-                    s_xy2 = sx * sx + sy * sy
-                    s2 = s_xy2 + sz * sz
-                    cd[q] = min(np.sqrt(s2) / 2, 1.0)
-                    ki, si = _slope_one(ci, sigma0, tau, a_scale)
-                    ko, so = _slope_one(co, sigma0, tau, a_scale)
-                    kk = ki + ko
-                    ss = sz * _roughness_one(kk, sigma0)
-                    lsz[q], gq[q], bq[q] = 2.0 * np.log(ss), ss * ss, quarter * s_xy2
-                    pre[q] = np.log(si * so * s2 * s2 / (np.pi * ci * co * sz * sz))
+                up = (ci > 0.0) & (co > 0.0)
+                ok[q] = up
+                ci, co = max(ci, 1e-300), max(co, 1e-300)
+                sx = np.float64(wi[i]) + np.float64(wo[i])
+                sy = np.float64(wi[i + U(1)]) + np.float64(wo[i + U(1)])
+                sz = ci + co
+                s_xy2 = sx * sx + sy * sy
+                s2 = s_xy2 + sz * sz
+                ki, si = slope_terms(ci, sigma0, tau)
+                ko, so = slope_terms(co, sigma0, tau)
+                ss = sz * roughness_from(ki + ko, sigma0)
+                cd[q] = min(np.sqrt(s2) / 2, 1.0) if up else 1.0
+                lsz[q] = 2.0 * log(ss) if up else 0.0
+                gq[q] = ss * ss if up else 1.0
+                bq[q] = quarter * s_xy2 if up else 0.0
+                pre[q] = log(si * so * s2 * s2 / (np.pi * ci * co * sz * sz)) if up else 0.0
+            for q in range(m):  # (a sum in the loop above would keep it scalar)
+                bad_here += bad[q]
             for c in range(nb):
                 kc, lkc = kz[c], lk[c]
                 if mode == 0:
@@ -683,7 +669,7 @@ def _pair_kernel(wi, wo, lk, kz, log_norm, n, k, ks, kd, sigma0, tau, mode, tabl
                         f += s * (conductor_reflectance(cd[q], a, e, np.float64)
                                   * np.exp(ls[q] + pre[q] + ln_c))
                     out[(lo + q) * nb + c] = real(f) if ok[q] else real(0)
-        not_units[task] = bad
+        not_units[task] = bad_here
     return int(not_units.sum())
 
 
@@ -693,14 +679,12 @@ def _kernels():
     :func:`log_series_table` and :func:`compiled_lobe` compiled by numba (imported here, on
     the first call that needs one): the loops above in a namespace holding the compiled
     formulas, each cached on disk."""
-    from numba.extending import overload
-
     from brdfkit.parallel import compile_kernels
 
-    overload(erfc)(lambda x: lambda x: math.erfc(x))
-    inline = [slope_terms, roughness_from, _slope_one, _roughness_one, shadowing,
-              effective_roughness, _log_integrand, _saddle, conductor_reflectance,
-              lagrange_weights, _table_one, not_unit]
+    inline = [*fast_math.inline(), ("exp", _exp64), ("log", _log64), ("erfc", _erfc64),
+              slope_terms, roughness_from, shadowing, effective_roughness,
+              _log_integrand, _saddle, conductor_reflectance, lagrange_weights, _table_one,
+              not_unit]
     called = [_direct_loop, _hermite_one, _series_one, _westin_one]
     return (compile_kernels(globals(), [_series_kernel, _westin_kernel, _table_kernel],
                             inline=inline, called=called)

@@ -1,4 +1,4 @@
-"""brdfkit.models.fast_math (the vectorizable exp, expm1, log, pow and acos of the kernels)
+"""brdfkit.models.fast_math (the vectorizable exp, expm1, log, pow, acos and erfc of the kernels)
 against numpy, in ulps of numpy's value, over dense ranges and at the special values, in
 both precisions; and that a loop calling them vectorizes."""
 
@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from brdfkit.models import fast_math
-from brdfkit.models.fast_math import fast_acos, fast_exp, fast_expm1, fast_log, fast_pow
+from brdfkit.models.fast_math import (
+    fast_acos,
+    fast_erfc,
+    fast_exp,
+    fast_expm1,
+    fast_log,
+    fast_pow,
+)
 from brdfkit.parallel import compile_kernels
 
 prange = range
@@ -39,8 +46,13 @@ def _acos_loop(x, y, out, real):
         out[q] = fast_acos(x[q], real)
 
 
+def _erfc_loop(x, y, out, real):
+    for q in range(x.shape[0]):
+        out[q] = fast_erfc(x[q], real)
+
+
 LOOPS = {"exp": _exp_loop, "expm1": _expm1_loop, "log": _log_loop, "pow": _pow_loop,
-         "acos": _acos_loop}
+         "acos": _acos_loop, "erfc": _erfc_loop}
 
 
 @functools.cache
@@ -171,3 +183,19 @@ def test_polar_angle_matches_arctan2_to_the_ulp(real):
     want = np.arctan2(s.astype(np.float64), c.astype(np.float64))
     ulp = np.spacing(np.abs(want).astype(real)).astype(np.float64)
     assert np.max(np.abs(got - want) / ulp) <= 4
+
+
+def test_erfc_matches_libm_to_a_few_ulp():
+    """fast_erfc (He-Torrance's slope terms) against math.erfc (libm, within 1 ulp) through
+    each of fdlibm's four pieces, the subnormal results before 27.3 and the 0 beyond, and the
+    special values."""
+    import math
+
+    x = np.concatenate([np.linspace(0, 28, 400_001), np.geomspace(1e-300, 1, 2001),
+                        np.array([0.25, 0.84375, 1.25, 1 / 0.35, 6.0, 27.2, 27.3, 30.0, 1e300])])
+    got = run("erfc", x)
+    want = np.array([math.erfc(v) for v in x])
+    unit = np.spacing(np.maximum(want, np.finfo(np.float64).tiny))
+    assert np.max(np.abs(got - want) / unit) <= 4  # 4.0 measured, at x = 1.157 (fdlibm's own)
+    special = run("erfc", np.array([0.0, np.inf, np.nan]))
+    np.testing.assert_array_equal(special, [1.0, 0.0, np.nan])
