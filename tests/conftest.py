@@ -43,11 +43,13 @@ for name in sys.argv[1:]:
 """
 
 COMPILE_SECONDS = {("bagher-sgd",): 43, ("cook-torrance", "torrance-sparrow"): 15,
-                   ("he-torrance",): 15, ("microfacet", "ggx"): 14, ("ashikhmin-shirley",): 10,
+                   ("he-torrance",): 95, ("microfacet", "ggx"): 14, ("ashikhmin-shirley",): 10,
                    ("oren-nayar",): 6.5, ("disney",): 5.3, ("ward",): 4,
                    ("retro-beckmann", "retro-blinn"): 2}
 """Seconds to compile the kernel of these models (which share one kernel), both precisions,
-cold, on the 2-core Intel Xeon; any other model counts 3 s."""
+cold, on the 2-core Intel Xeon; any other model counts 3 s. (he-torrance's includes its
+series kernels and table: 52 s float64 + 44 s float32, measured; at the 15 s it was listed
+at, the warm-up put it behind others on one process and took 134 s, against 84 s now.)"""
 
 
 def warm_kernels(processes: int) -> None:
