@@ -26,6 +26,7 @@ radians, as DESIGN.md says). The command line writes angles in degrees: a spec's
 from __future__ import annotations
 
 import ast
+import functools
 import json
 import math
 import re
@@ -274,11 +275,11 @@ class Parameters(Mapping):
         return [p.spec for p in self._items.values()]
 
     def copy(self) -> Parameters:
-        other = Parameters(self.specs, aliases=self._aliases)
-        for name, p in self._items.items():
-            q = other._items[name]
-            q.value, q.vary, q.bounds, q.stderr, q.expr = (p.value, p.vary, p.bounds,
-                                                           p.stderr, p.expr)
+        """A copy whose parameters can be changed apart (the values, checked already and
+        immutable, are shared)."""
+        other = Parameters((), aliases=self._aliases)
+        other._items = {name: Parameter(p.spec, p.value, p.vary, p.bounds, p.stderr, p.expr)
+                        for name, p in self._items.items()}
         return other
 
     # ties -------------------------------------------------------------------
@@ -497,6 +498,14 @@ def _names(known) -> re.Pattern:
 
 
 def _parse(expr: str, known: Mapping):
+    """(syntax tree, {placeholder: name}) of a tie expression over the ``known`` names,
+    checked (only arithmetic and :data:`_FUNCTIONS`); kept per process, since a fit's
+    every ``from_vector`` applies the model's ties."""
+    return _parsed(expr, tuple(known))
+
+
+@functools.lru_cache(maxsize=1024)
+def _parsed(expr: str, known: tuple):
     text, mapping = _placeholders(expr, known)
     try:
         tree = ast.parse(text.strip(), mode="eval")

@@ -117,7 +117,8 @@ class FitData:
         if getattr(self, "_flat", None) is None:  # (n k, 3) pairs: the kernels' one layout
             self._flat = (np.repeat(self.wi, k, axis=0),
                           np.ascontiguousarray(self.nodes.reshape(-1, 3)))
-        return fn(*self._flat).reshape(n, k, -1).mean(axis=1)
+        # the sum over the k nodes by einsum: numpy's mean over a middle axis takes ~5x longer
+        return np.einsum("nkc->nc", fn(*self._flat).reshape(n, k, -1)) / k
 
     def subsample(self, size: int, rng: np.random.Generator) -> FitData:
         if size >= self.n:

@@ -143,6 +143,8 @@ class Objective:
         """The albedo rows' multipliers ν (K, nb) of the last solve where it met the
         constraint and solved it exactly (else None: then :meth:`gradient` is None)."""
         self._groups = None
+        self._last_solved = None
+        """(z, data set, :meth:`_solved`'s result, the state it set) of the last solve."""
 
     # evaluation --------------------------------------------------------------
     def eval(self, x, data) -> np.ndarray:
@@ -215,7 +217,9 @@ class Objective:
         and each linear parameter's response B_j = f(zero, x_j = 1) − f0, from only the
         components that x_j changes; each row times ``scale`` (nb, n) if given. A row whose
         components' values are the kept ones of the last call is reused: the rows are one
-        buffer per data set, valid until the next call on that set."""
+        buffer per data set, valid until the next call on that set (which forgets the kept
+        solve that read them)."""
+        self._last_solved = None
         parts0 = self._parts(zero)
         f0 = _total([self._component(k, p, data) for k, p in enumerate(parts0)
                      if k not in self._vanish]) if len(self._vanish) < len(parts0) else 0.0
@@ -265,7 +269,20 @@ class Objective:
 
     def _solved(self, z, data):
         """(x, f0, B, coef, (gram, rhs, Σ W t²)) with the linear entries solved; where
-        nothing is solved (x, f, None, None, None)."""
+        nothing is solved (x, f, None, None, None). The last one is kept: a gradient-based
+        stage asks for the loss and then the gradient at the same point, and both solve."""
+        key = np.asarray(z, dtype=np.float64).tobytes()
+        last = self._last_solved
+        if last is not None and last[0] == key and last[1] is data:
+            self.violation, self.active, self.multipliers = last[3]
+            return last[2]
+        solved = self._solve_at(z, data)
+        self._last_solved = (key, data, solved, (self.violation, self.active,
+                                                 self.multipliers))
+        return solved
+
+    def _solve_at(self, z, data):
+        """:meth:`_solved`, computed."""
         x = self.x0.copy()
         x[self.nl_index] = z
         self.violation = 0.0

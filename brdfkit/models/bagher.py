@@ -407,9 +407,10 @@ below 1 is 2^-54; a factor 4 to spare)."""
 
 def _groups(*columns) -> tuple[np.ndarray, np.ndarray]:
     """(the distinct rows (m, len(columns)) of the per-band columns, each band's row)."""
-    rows, which = np.unique(np.stack(np.broadcast_arrays(*columns), -1), axis=0,
-                            return_inverse=True)
-    return rows, which.reshape(-1).astype(np.int64)
+    rows = np.stack(np.broadcast_arrays(*columns), -1)
+    first = kernels.first_equal_rows(rows)
+    distinct = np.flatnonzero(first == np.arange(len(first)))
+    return rows[distinct], np.searchsorted(distinct, first).astype(np.int64)
 
 
 def sgd_kernel_inputs(p, nb: int) -> tuple[np.ndarray, ...]:

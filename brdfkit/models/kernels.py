@@ -193,9 +193,16 @@ def _first_equal_band(*inputs) -> np.ndarray:
     """For each band, the first band whose inputs are all equal to its own (itself if none):
     a spectrally flat F (a scalar η or F0, a grey conductor) is then computed once and
     copied, as Mitsuba 3's JIT merges identical channels."""
-    _, first, which = np.unique(np.stack(inputs, -1), axis=0, return_index=True,
-                                return_inverse=True)
-    return first[which.reshape(-1)].astype(np.int64)
+    return first_equal_rows(np.stack(inputs, -1))
+
+
+def first_equal_rows(rows: np.ndarray) -> np.ndarray:
+    """For each row of ``rows`` (nb, m), the first row equal to it (a row holding a NaN is
+    its own): an O(nb²) comparison, cheaper than sorting for the few bands of a spectrum,
+    and called on every evaluation of a fit."""
+    equal = (rows[:, None, :] == rows[None, :, :]).all(axis=-1)
+    np.fill_diagonal(equal, True)
+    return np.argmax(equal, axis=1).astype(np.int64)
 
 
 def _refuse_not_unit(bad: int, wi, wo) -> None:
