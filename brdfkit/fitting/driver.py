@@ -76,6 +76,12 @@ FD_STEP = 1e-6
 REFINE_FACTOR = 8
 POLISH_EVALS = 8
 POLISH_FTOL = 1e-6
+LOCAL_FTOL = 1e-10
+"""The local stages' relative tolerance on the loss (the polish's is :data:`POLISH_FTOL`).
+1e-8 and 1e-9 were measured (2026-12-15): a quarter less fit time on the shipped tables
+at the same losses, but lafortune on the chrome MERL stand-in ended at 1.84 against 1.38
+(its LBFGS crawls along a flat valley and stops by this test, where at 1e-10 it fails
+over to BOBYQA, which finds the lower minimum)."""
 XTOL = 1e-7
 LBFGS_XTOL = 1e-10
 """LBFGS's relative step tolerance: with the exact gradient it stops on its own at a
@@ -205,7 +211,8 @@ def _fit_one(model, data: FitData, *, loss, global_optimizer, local_optimizer, s
     budget = ((global_evals if global_optimizer and dim else 0) + (starts + 1) * local_evals
               + POLISH_EVALS * (dim + 1))
     with bar(f"fit {getattr(model, 'spec', model)}", budget, progress) as fitting:
-        def run(stage, algorithm, start, d, maxeval, ftol=1e-10):
+        def run(stage, algorithm, start, d, maxeval, ftol=None):
+            ftol = LOCAL_FTOL if ftol is None else ftol
             best = [math.inf, None]
 
             def f(z, grad):
@@ -256,7 +263,7 @@ def _fit_one(model, data: FitData, *, loss, global_optimizer, local_optimizer, s
                     small = mid is sub  # the whole table is the one the local stages saw
                     z_best = run("bobyqa (albedo limit binds)", nlopt.LN_BOBYQA, z_best, data,
                                  local_evals if small else POLISH_EVALS * (dim + 1),
-                                 ftol=1e-10 if small else POLISH_FTOL)[0]
+                                 ftol=LOCAL_FTOL if small else POLISH_FTOL)[0]
     x_best, f_best = objective.full_vector(z_best, data)
     final = params.from_vector(x_best)
     value = loss_fn.value(f_best, data.r, data.cos_i, data.cos_o, data.w_hat, data.channels)
