@@ -104,7 +104,8 @@ def published_comparison(results: dict, tmp: Path, materials: list[str],
             for name in FREE.get(file, ()):
                 model.params.parameter(model.canonical_name(name)).vary = True
             t0 = time.perf_counter()
-            ours = fit(model, t, loss="ngan", seed=0).loss_value
+            # both scored on the whole table (a fit's loss_value is on the 80 % it saw)
+            ours = score(fit(model, t, loss="ngan", seed=0).model, t)["losses"]["ngan"]
             theirs = score(published, t)["losses"]["ngan"]
             rows.append({"material": material, "file": file, "spec": model.spec,
                          "published_ngan": theirs, "brdfkit_ngan": ours,

@@ -295,9 +295,9 @@ def compare_table(table, name: str, specs, losses=("ngan",), seed: int = 0,
     }
     for label, pf in (published or {}).items():
         s = score(pf, table)
-        ours = records[primary].get(pf.spec)
-        report["published"].append({
+        ours = results[primary].get(pf.spec)  # scored on the same samples: the whole table,
+        report["published"].append({  # not the fit's share of it (FitResult.losses)
             "file": label, "model": pf.model, "spec": pf.spec, "losses": s["losses"],
             "rmse": s["rmse"], "brdfkit_spec": pf.spec,
-            "brdfkit_losses": ours["losses"] if ours and "losses" in ours else None})
+            "brdfkit_losses": None if ours is None else score(ours.model, table)["losses"]})
     return report, results

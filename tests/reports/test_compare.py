@@ -197,6 +197,7 @@ PUBLISHED = Path(__file__).resolve().parents[3] / "shared" / "data" / "published
 
 @pytest.mark.skipif(not PUBLISHED.is_dir(), reason="shared published fits are absent")
 def test_published_fits_beside_ours(tmp_path, make_table, monkeypatch):
+    from brdfkit.fitting.cache import FitCache, table_hash
     from brdfkit.fitting.published import read_fits
     from brdfkit.fitting.score import score
     from brdfkit.measured import read_table
@@ -209,8 +210,10 @@ def test_published_fits_beside_ours(tmp_path, make_table, monkeypatch):
     theirs = read_fits(PUBLISHED / "ngan_ward.fit")["alum-bronze"]
     assert published["ngan_ward.fit"]["losses"] == score(theirs, read_table(path))["losses"]
     assert published["ngan_ward.fit"]["brdfkit_spec"] == "ward"
-    ours = done["reports"][0]["fits"]["ngan"]["ward"]["losses"]
+    fitted = FitCache(tmp_path / "r" / "fits", table_hash(path)).load("ward", "ngan", 0)
+    ours = score(fitted.model, read_table(path))["losses"]  # the same samples as theirs
     assert published["ngan_ward.fit"]["brdfkit_losses"] == ours
+    assert ours != done["reports"][0]["fits"]["ngan"]["ward"]["losses"]  # the fit's 80 %
     assert "ngan_ward.fit" in (tmp_path / "r" / "index.html").read_text()
 
 
