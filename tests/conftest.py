@@ -34,12 +34,8 @@ TESTS = Path(__file__).parent
 WARM = """
 import sys
 import numpy as np
-from brdfkit.models.registry import make_model
-w = np.array([[0.3, 0.1, 0.948683]] * 64)
-for name in sys.argv[1:]:
-    model = make_model(name)
-    for real in (np.float64, np.float32):
-        model.eval(w.astype(real), w[:, [1, 0, 2]].astype(real))
+from brdfkit.models.warm import compile_models
+compile_models(sys.argv[1:], (np.float64, np.float32))
 """
 
 COMPILE_SECONDS = {("bagher-sgd",): 43, ("cook-torrance", "torrance-sparrow"): 15,

@@ -28,7 +28,8 @@ the process that started it, however that ends (SIGKILL included): a small
 :class:`Reaper` process kills the workers once the batch's process is gone, and
 each worker's initializer sets the parent-death signal and watches its parent
 (:func:`die_with_parent`); an exception in the batch (an interrupt) kills the
-workers at once rather than waiting for their fits. Under Dask, a worker
+workers at once rather than waiting for their fits. Local workers first compile the
+batch's kernels, each once (:mod:`brdfkit.models.warm`). Under Dask, a worker
 started by ``dask worker`` runs under a nanny, which it dies with, and a fit
 whose worker is lost is run again on another.
 """
@@ -58,6 +59,7 @@ from brdfkit.errors import BRDFKitError
 from brdfkit.files import atomic_write
 from brdfkit.fitting.cache import FitCache, table_hash
 from brdfkit.interrupts import reraise_interrupt
+from brdfkit.models.warm import compile_models, kernel_groups
 from brdfkit.parallel import share_cores
 from brdfkit.progress import Progress
 
@@ -316,6 +318,10 @@ def _local(pending, options, size: int, bar):
                                initializer=_worker_start, initargs=(size, os.getpid()))
     reaper = Reaper()
     try:
+        groups = kernel_groups(dict.fromkeys(s for _, s in pending))
+        for fut in as_completed([pool.submit(compile_models, g) for g in groups]):
+            fut.exception()  # each kernel compiled once, before the fits (models.warm); one
+            # that fails fails its fits, which record it
         futures = {pool.submit(fit_pair, t, s, options): (t, s) for t, s in pending}
         reaper.watch(pool._processes)  # every worker is started by now (one per submit)
         for fut in as_completed(futures):

@@ -29,7 +29,7 @@ import os
 import signal
 import time
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, as_completed, wait
 from contextlib import contextmanager
 from importlib import resources
 from multiprocessing import get_context
@@ -43,6 +43,7 @@ from brdfkit.files import atomic_write, check_directory
 from brdfkit.fitting.cache import FitCache, table_hash
 from brdfkit.interrupts import reraise_interrupt
 from brdfkit.measured import FORMATS, read_table
+from brdfkit.models.warm import compile_models, kernel_groups
 from brdfkit.parallel import share_cores
 from brdfkit.progress import Progress
 from brdfkit.reports import figures as fig
@@ -296,7 +297,9 @@ def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
     ``report_args`` (:func:`report_table`'s arguments after ``out``), each table's report
     is made on the processes too, as soon as its fits are done (before further fits, so
     that the figures overlap the fits); returns {table index: report}. The largest tables'
-    fits go first, so that the last jobs to finish are small."""
+    fits go first, so that the last jobs to finish are small. Before any fit, each kernel
+    the specs need is compiled (or loaded) by one process (:mod:`brdfkit.models.warm`):
+    on a cold numba cache two fits starting together compiled the same kernel twice."""
     order = sorted(range(len(tables)), key=lambda i: -Path(tables[i]).stat().st_size)
     fits = deque((i, (str(tables[i]), str(Path(dirs[i]) / "fits"), spec, loss))
                  for i in order for loss in losses for spec in specs)
@@ -305,8 +308,9 @@ def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
     reports = {}
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
                                initializer=_worker_start, initargs=(workers, os.getpid()))
+    groups = kernel_groups(specs)
     with Progress(progress) as p, pool:
-        total = len(fits) + (len(tables) if report_args is not None else 0)
+        total = len(groups) + len(fits) + (len(tables) if report_args is not None else 0)
         task = p.task(f"fitting on {workers} processes", total)
         running = {}
 
@@ -322,6 +326,12 @@ def prefit(tables, dirs, specs, losses, seed: int, fit_options, workers: int,
                         running[pool.submit(_prefit_one, *job, seed, fit_options)] = (i, job)
 
         try:
+            with _sigint_held():  # each kernel compiled once, before the fits (models.warm)
+                compiling = {pool.submit(compile_models, group): group for group in groups}
+            for fut in as_completed(compiling):
+                fut.exception()  # a kernel that fails fails its fits, which report it
+                task.advance()
+                task.retitle(f"compiled {', '.join(compiling[fut])}")
             submit()
             while running:
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
