@@ -28,9 +28,10 @@ def kernel_groups(specs) -> list[list[str]]:
     for spec in specs:
         for name in (part.strip().lower() for part in str(spec).split("+")):
             cls = REGISTRY.get(name)
-            if cls is None or not cls.compiled_eval:
+            kernel = getattr(cls, "_eval_compiled", None)
+            if kernel is None or not cls.compiled_eval:
                 continue
-            group = groups.setdefault(cls._eval_compiled.__qualname__, [])
+            group = groups.setdefault(kernel.__qualname__, [])
             if name not in group:
                 group.append(name)
     return list(groups.values())
