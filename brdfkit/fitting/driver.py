@@ -79,9 +79,10 @@ POLISH_FTOL = 1e-6
 LOCAL_FTOL = 1e-10
 """The local stages' relative tolerance on the loss (the polish's is :data:`POLISH_FTOL`).
 1e-8 and 1e-9 were measured (2026-12-15): up to 13 % less fit time on the shipped tables
-(runs one after another, not alternated) at the same losses, but a fit of cosine lobes to the chrome MERL stand-in ended at 1.84,
-not 1.38 (its LBFGS crawls along a flat valley and stops by this test, where at 1e-10 it
-fails over to BOBYQA, which finds the lower minimum)."""
+(runs one after another, not alternated) at the same losses, but a fit of cosine lobes
+to the chrome MERL stand-in ended at 1.84, not 1.38 (its LBFGS crawls along a flat valley
+and stops by this test, where at 1e-10 it fails over to BOBYQA, which finds the lower
+minimum)."""
 XTOL = 1e-7
 LBFGS_XTOL = 1e-10
 """LBFGS's relative step tolerance: with the exact gradient it stops on its own at a
