@@ -1,6 +1,6 @@
-"""exp, expm1, log, pow, acos, atan2 (of s >= 0) and erfc (float64) in arithmetic, bit
-operations and a few divisions or square roots, for the compiled kernels: a loop that calls
-them vectorizes.
+"""exp, expm1, log, pow, acos, atan2 (of a unit vector's sin >= 0 and cos) and erfc
+(float64) in arithmetic, bit operations and a few divisions or square roots, for the
+compiled kernels: a loop that calls them vectorizes.
 
 Why: numba here has no SVML (PyPI's llvmlite is built without it), so each ``np.exp``,
 ``np.log``, ``**`` or ``np.arccos`` in a kernel is a scalar libm call, which keeps LLVM
@@ -208,16 +208,20 @@ def fast_acos(x, real):
 
 
 def fast_polar_angle(s, c, real):
-    """atan2(s, c) for s >= 0 (:func:`brdfkit.terms.namespace.polar_angle`): with u = s/r,
-    v = c/r on the unit circle, a = asin(u) = u + u R(u²) where u <= 1/2 (θ <= 30° or
-    θ >= 150°, where acos(v) would lose the digits of θ, or of π - θ), so θ = a or π - a,
-    else acos(v); all are computed and one is selected, so that a loop calling it
-    vectorizes."""
-    r = np.sqrt(s * s + c * c)
-    u, v = s / r, c / r
+    """atan2(s, c) of a unit vector's s = sin θ >= 0 and c = cos θ (s² + c² = 1 within
+    rounding; :func:`brdfkit.terms.namespace.polar_angle`), as fdlibm's asin and acos
+    (e_asin.c, e_acos.c) split the circle: asin(s) where s <= 1/2 (θ <= 30° or >= 150°, where
+    acos(c) would lose θ's digits), π/2 - asin(c) where |c| <= 1/2, else 2 asin(sqrt((1 -
+    |c|)/2)); each an asin of an argument u with u² <= 1/4, u + u R(u²), so that one rational
+    (one division) and one square root serve every lane, and a loop calling it vectorizes."""
+    ac = abs(c)
+    axis = s <= real(0.5)
+    equator = (ac <= real(0.5)) & (s > real(0.5))
+    w = np.sqrt(max(real(1) - ac, real(0)) * real(0.5))
+    u = s if axis else (c if equator else w)
     a = u + u * asin_rational(u * u, real)
-    near_axis = a if v > real(0) else real(np.pi) - a
-    return near_axis if u <= real(0.5) else fast_acos(v, real)
+    twice = a if axis else real(2) * a
+    return real(np.pi / 2) - a if equator else (twice if c > real(0) else real(np.pi) - twice)
 
 
 # fdlibm's s_erf.c (Sun Microsystems 1993), each tuple from its constant term up

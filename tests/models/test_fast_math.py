@@ -168,7 +168,8 @@ def test_special_values(real):
 @pytest.mark.parametrize("real", [np.float64, np.float32])
 def test_polar_angle_matches_arctan2_to_the_ulp(real):
     """fast_polar_angle (the Gaussian D's θh in the kernels) against numpy's arctan2 over
-    θ from 1e-12 rad to π, through the asin branch (θ <= 30°) and the acos one."""
+    θ from 1e-12 rad to π on the unit circle, through each of its three arcs (asin of sin θ
+    to 30° from the axis, π/2 - asin of cos θ within 30° of the equator, acos between)."""
     from brdfkit.models.kernels import _vectorizable_forms_for_numba
     from brdfkit.parallel import _numba
     from brdfkit.terms.namespace import polar_angle
@@ -177,8 +178,7 @@ def test_polar_angle_matches_arctan2_to_the_ulp(real):
     numba = _numba()
     run_it = numba.njit(lambda s, c: polar_angle(s, c))
     theta = np.concatenate([np.geomspace(1e-12, 1e-2, 400), np.linspace(1e-2, np.pi, 4000)])
-    scale = np.geomspace(1e-3, 1e3, theta.size)  # s and c need not be on the unit circle
-    s, c = (scale * np.sin(theta)).astype(real), (scale * np.cos(theta)).astype(real)
+    s, c = np.sin(theta).astype(real), np.cos(theta).astype(real)
     got = np.array([run_it(a, b) for a, b in zip(s, c, strict=True)])
     want = np.arctan2(s.astype(np.float64), c.astype(np.float64))
     ulp = np.spacing(np.abs(want).astype(real)).astype(np.float64)
