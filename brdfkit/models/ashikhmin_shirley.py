@@ -125,8 +125,8 @@ class AshikhminShirley(HalfVectorSampling, BRDFModel):
         d = (28 / (23 * np.pi)) * p["rd"] * (1 - p["rs"])
         return run_pairs(_kernel(), wi, wo, nb, band_factor(p["ks"], nb, real),
                          band_factor(p["rs"], nb, real), band_factor(d, nb, real), real(nu),
-                         real(nv), real(np.sqrt((nu + 1) * (nv + 1)) / (2 * np.pi)),
-                         real(UNDERFLOW[real]))
+                         real(nv), real(np.sqrt((nu + 1) * (nv + 1)) / (8 * np.pi)),
+                         real(UNDERFLOW[real]), band_major=True)
 
     @staticmethod
     def _exponent(h, nu, nv):
@@ -173,34 +173,35 @@ prange = range  # numba's prange in the compiled namespace
 
 
 def _ashikhmin_shirley_kernel(wi, wo, ks, rs, d, nu, nv, scale, underflow, out, tol, real):
-    """``d``: 28/(23π) rd (1 - rs) on each band; ``scale``: sqrt((nu+1)(nv+1))/(2π);
+    """``d``: 28/(23π) rd (1 - rs) on each band; ``scale``: sqrt((nu+1)(nv+1))/(8π);
     (n·h)^e = exp(e ln(n·h)) by :mod:`brdfkit.models.fast_math` (branch-free: a loop of it
     vectorizes, where libm's pow or repeated squaring did not), 0 where e ln(n·h) <
     -``underflow`` (:data:`brdfkit.models.fast_math.UNDERFLOW`). Per chunk of pairs, one
-    vectorizable loop computes the lobe, a second writes the bands."""
+    vectorizable loop reads the directions, a second raises cos θh to e (in one loop with
+    the first, LLVM kept the pair loop scalar: 2x the time), and one per band writes that
+    band's row of the band-major ``out``."""
     pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
     tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
     not_units = np.zeros(tasks, real)
     for task in prange(tasks):
         bad_here = real(0)
         lobe, a, c = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+        e, den = np.empty(CHUNK, real), np.empty(CHUNK, real)
         ok, bad = np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
         start = task * U(BLOCK)
         for lo in range(start, min(pairs, start + U(BLOCK)), U(CHUNK)):
             m = min(pairs, lo + U(CHUNK)) - lo
-            for q in range(m):
+            for q in range(m):  # lobe: cos θh, until the next loop raises it to e
                 i = U(3) * (lo + q)
                 xi, yi, zi, zo = wi[i], wi[i + U(1)], wi[i + U(2)], wo[i + U(2)]
                 x, y, z = xi + wo[i], yi + wo[i + U(1)], zi + zo
-                r = np.sqrt(x * x + y * y + z * z)
-                hx, hy, hz = x / r, y / r, z / r
-                kh = xi * hx + yi * hy + zi * hz
-                sx, sy = hx * hx, hy * hy
+                sx, sy = x * x, y * y  # e is the same of h and of wi + wo
                 sin2 = sx + sy
-                e = (nu * sx + nv * sy) / sin2 if sin2 > real(0) else real(0)
-                t = e * fast_log(max(hz, real(0)), real)
-                lobe_h = fast_exp(max(t, -underflow), real) if t > -underflow else real(0)
-                lobe[q] = scale * lobe_h / (real(4) * kh * max(zi, zo))
+                inv_r = real(1) / np.sqrt(sin2 + z * z)
+                kh = (xi * x + yi * y + zi * z) * inv_r
+                e[q] = (nu * sx + nv * sy) / sin2 if sin2 > real(0) else real(0)
+                lobe[q] = max(z * inv_r, real(0))
+                den[q] = kh * max(zi, zo)
                 mi, mo = real(1) - zi / real(2), real(1) - zo / real(2)
                 mi2, mo2 = mi * mi, mo * mo
                 a[q] = (real(1) - mi2 * mi2 * mi) * (real(1) - mo2 * mo2 * mo)
@@ -210,10 +211,14 @@ def _ashikhmin_shirley_kernel(wi, wo, ks, rs, d, nu, nv, scale, underflow, out, 
             for q in range(m):
                 bad_here += bad[q]
             for q in range(m):
-                j = (lo + q) * nb
-                for b in range(nb):
+                t = e[q] * fast_log(lobe[q], real)
+                lobe_h = fast_exp(max(t, -underflow), real) if t > -underflow else real(0)
+                lobe[q] = scale * lobe_h / den[q]
+            for b in range(nb):  # each band into its row of out
+                j = b * pairs + lo
+                for q in range(m):
                     v = lobe[q] * (ks[b] * schlick_reflectance(c[q], rs[b], real)) + d[b] * a[q]
-                    out[j + b] = v if ok[q] else real(0)
+                    out[j + q] = v if ok[q] else real(0)
         not_units[task] = bad_here
     return int(not_units.sum())
 

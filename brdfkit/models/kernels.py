@@ -49,21 +49,23 @@ def band_factor(x, nb: int, real) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(x, real), (nb,)))
 
 
-def run_pairs(kernel, wi, wo, nb: int, *args) -> np.ndarray:
+def run_pairs(kernel, wi, wo, nb: int, *args, band_major: bool = False) -> np.ndarray:
     """f of shape ``wi.shape[:-1] + (nb,)`` and the dtype of ``wi`` from a compiled pair
     kernel ``kernel(wi, wo, *args, out, tol, real) -> count``: ``wi``, ``wo`` flat (3N,)
-    read-only direction arrays, ``out`` the flat pair-major (N nb,) result, ``tol`` the
-    squared-norm tolerance and ``real`` the float type; the kernel returns how many pairs
-    are not finite unit vectors (:func:`not_unit`), and this raises where that is not 0.
-    ``wi``, ``wo``: (..., 3) of one shape and dtype (as_directions broadcasts them);
-    ``args``: already in the kernel's types (:func:`band_factor`, ``real(x)``)."""
+    read-only direction arrays, ``out`` the flat pair-major (N nb,) result (``band_major``:
+    (nb N,), each band contiguous, returned as a view of shape (..., nb), as
+    :func:`microfacet` returns), ``tol`` the squared-norm tolerance and ``real`` the float
+    type; the kernel returns how many pairs are not finite unit vectors (:func:`not_unit`),
+    and this raises where that is not 0. ``wi``, ``wo``: (..., 3) of one shape and dtype
+    (as_directions broadcasts them); ``args``: already in the kernel's types
+    (:func:`band_factor`, ``real(x)``)."""
     real = wi.dtype.type
-    out = np.empty((*wi.shape[:-1], nb), real)
+    out = np.empty((nb, *wi.shape[:-1]) if band_major else (*wi.shape[:-1], nb), real)
     args = [read_only(a) if isinstance(a, np.ndarray) else a for a in args]
     bad = kernel(read_only(as_rows(wi).reshape(-1)), read_only(as_rows(wo).reshape(-1)), *args,
                  out.reshape(-1), real(NORM2_TOLERANCE), real)
     _refuse_not_unit(bad, wi, wo)
-    return out
+    return np.moveaxis(out, 0, -1) if band_major else out
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
