@@ -347,7 +347,7 @@ class BagherSGD(BRDFModel):
         return kernels.run_pairs(_sgd_kernel_compiled(), wi, wo, len(bands),
                                  kernels.band_factor(p["ks"], len(bands), real),
                                  *(np.ascontiguousarray(x, real) for x in inputs[:3]),
-                                 *inputs[3:])
+                                 *inputs[3:], band_major=True)
 
     # sampling ---------------------------------------------------------------
     def _components(self) -> tuple[list[tuple[float, float]], list[float]]:
@@ -459,8 +459,8 @@ def sgd_density(tan2, alpha, neg_p, log_k, real):
 def _sgd_kernel(wi, wo, ks, d_rows, g_rows, f_rows, d_of, g_of, f_of, out, tol, real):
     """ks F D G1(θi) G1(θo) / (4 cos θi cos θo) (:meth:`BagherSGD._eval`), 0 below the
     horizon and where it is not finite. Per chunk of pairs (:data:`kernels.CHUNK`): one
-    vectorizable loop for the geometry, one per row of the D, G1 and F tables, then the
-    bands (pair-major)."""
+    vectorizable loop for the geometry, one per row of the D, G1 and F tables, then one per
+    band into that band's row of the band-major ``out``."""
     pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
     nd, ng, nf = U(d_rows.shape[0]), U(g_rows.shape[0]), U(f_rows.shape[0])
     chunk = U(CHUNK)
@@ -510,12 +510,12 @@ def _sgd_kernel(wi, wo, ks, d_rows, g_rows, f_rows, d_of, g_of, f_of, out, tol, 
                     fr[row + q] = max(f0 + (real(1) - f0) * m5[q] - f1 * cd[q], real(0))
             for q in range(m):
                 bad_here += bad[q]
-            for q in range(m):
-                j = (lo + q) * nb
-                for b in range(nb):
-                    v = (ks[b] * fr[U(f_of[b]) * chunk + q] * d[U(d_of[b]) * chunk + q]
-                         * g[U(g_of[b]) * chunk + q] * inv_den[q])
-                    out[j + b] = v if ok[q] & (abs(v) < real(np.inf)) else real(0)
+            for b in range(nb):  # each band into its row of out
+                j, kb = b * pairs + lo, ks[b]
+                fb, db, gb = U(f_of[b]) * chunk, U(d_of[b]) * chunk, U(g_of[b]) * chunk
+                for q in range(m):
+                    v = kb * fr[fb + q] * d[db + q] * g[gb + q] * inv_den[q]
+                    out[j + q] = v if ok[q] & (abs(v) < real(np.inf)) else real(0)
         not_units[task] = bad_here
     return int(not_units.sum())
 
