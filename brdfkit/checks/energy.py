@@ -58,7 +58,8 @@ def sweep_directions(theta_deg=THETA_DEG, phi_deg=PHI_DEG) -> tuple[np.ndarray, 
 
 def refined_sweep(integrand, directions, rtol: float = 1e-5, start=(8, 128),
                   levels: int = LEVELS, task=None):
-    """∫_H² integrand(w, ω) dω for each w of ``directions`` (K, 3), refined (see the module doc).
+    """∫_H² integrand(w, ω) cos θω dω for each w of ``directions`` (K, 3), refined (see the
+    module doc).
 
     ``integrand(w, nodes (M, 3)) -> (M, nb)``. Returns (values (K, nb), error estimates (K,),
     node counts (per panel, azimuth) per direction, whether every direction converged).
@@ -66,8 +67,8 @@ def refined_sweep(integrand, directions, rtol: float = 1e-5, start=(8, 128),
     """
 
     def estimate(w, nodes):
-        dirs, weights = cached_quadrature(tuple(float(c) for c in w), *nodes)
-        return weights @ integrand(w, dirs)
+        dirs, cosine_weights = cached_quadrature(tuple(float(c) for c in w), *nodes)
+        return cosine_weights @ integrand(w, dirs)
 
     def step(n: int) -> None:
         if task is not None:
@@ -99,21 +100,29 @@ def refined_sweep(integrand, directions, rtol: float = 1e-5, start=(8, 128),
 
 @functools.lru_cache(maxsize=64)
 def cached_quadrature(w: tuple, *nodes) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`~brdfkit.geometry.quadrature.mirror_quadrature` of direction ``w`` (a tuple),
-    kept per process (not to be written: writable, since numba compiles a read-only
-    array as another type): every check of a report sweeps the same directions at the
-    same node counts, and building the nodes costs as much as evaluating a model on them."""
-    return mirror_quadrature(np.array(w), *nodes)
+    """The nodes of :func:`~brdfkit.geometry.quadrature.mirror_quadrature` of direction
+    ``w`` (a tuple), C-contiguous, and their weights times each node's cos θ, kept per
+    process (not to be written: writable, since numba compiles a read-only array as
+    another type): every check of a report sweeps the same directions at the same node
+    counts, and building the nodes costs as much as evaluating a model on them."""
+    dirs, weights = mirror_quadrature(np.array(w), *nodes)
+    return np.ascontiguousarray(dirs), weights * dirs[:, 2]
 
 
 def albedo_quadrature(brdf, directions, bands, **refine):
     """a(wi) for each wi of ``directions`` (K, 3), as returned by :func:`refined_sweep`."""
-    return refined_sweep(lambda w, d: brdf.eval(w, d, bands) * d[:, 2:3], directions, **refine)
+    return refined_sweep(lambda w, d: brdf.eval(_along(w, d), d, bands), directions, **refine)
 
 
 def furnace_quadrature(brdf, directions, bands, **refine):
     """F(wo) for each wo of ``directions`` (K, 3), as returned by :func:`refined_sweep`."""
-    return refined_sweep(lambda w, d: brdf.eval(d, w, bands) * d[:, 2:3], directions, **refine)
+    return refined_sweep(lambda w, d: brdf.eval(d, _along(w, d), bands), directions, **refine)
+
+
+def _along(w, nodes) -> np.ndarray:
+    """The fixed direction ``w`` repeated for each of ``nodes``, contiguous: a kernel reads
+    flat contiguous rows, and a sum's terms would each copy a broadcast view."""
+    return np.tile(np.asarray(w, nodes.dtype), (len(nodes), 1))
 
 
 def albedo_mc(model, directions, bands, n: int = 2**14, seed: int = 0):
