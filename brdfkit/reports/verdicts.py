@@ -3,8 +3,9 @@ the best fit of a table reproduces it.
 
 Each fitted model (its fitted parameters: energy depends on them) gets
 ``check_reciprocity`` (1024 random pairs) and ``check_albedo`` (directional
-albedo ≤ 1 at θi = 0, 45, 75, 89°, φi = 0 and 90°, adaptive quadrature) —
-a reduced set of the angles ``brdfkit check`` uses, to keep a report quick.
+albedo ≤ 1 at θi = 0, 45, 75, 89°, φi = 0 and 90°, adaptive quadrature to a relative
+:data:`ALBEDO_RTOL`) — a reduced set of the angles ``brdfkit check`` uses, and a tenth of
+the tolerance the verdict decides on in place of its 1e-5, to keep a report quick.
 The verdict is set against what the model claims (``describe()``): "ok",
 "fails, as claimed", "holds (not claimed)" or "CONTRADICTS CLAIM"; the page
 words an albedo above 1 of a model that claims energy conservation as "albedo
@@ -31,6 +32,11 @@ from brdfkit.models.registry import make_model
 ALBEDO_THETA_DEG = (0.0, 45.0, 75.0, 89.0)
 ALBEDO_PHI_DEG = (0.0, 90.0)
 RECIPROCITY_PAIRS = 1024
+ALBEDO_RTOL = 1e-4
+"""The albedo quadrature's relative tolerance: a tenth of the 1e-3 by which an albedo may
+pass 1 (:data:`brdfkit.checks.energy.TOL`). Measured on the 90 fits of the shipped tables
+(2026-12-15): against ``brdfkit check``'s 1e-5, the maximum albedo moved by at most 3.7e-5
+relative and no verdict changed, in a seventh of the time (22 s against 157 s of checks)."""
 WITHIN_NOISE_CHI2 = 2.0
 """A best fit whose reduced χ² is at most this is within the measurement noise."""
 NO_FIT_RELATIVE_RMSE = 0.5
@@ -55,7 +61,7 @@ def verdicts(brdf, seed: int = 0) -> dict:
             ("energy", check_albedo(brdf, "rgb", claimed=d["energy_conserving"],
                                     claim_note=d.get("energy_note", ""),
                                     theta_deg=ALBEDO_THETA_DEG, phi_deg=ALBEDO_PHI_DEG,
-                                    mc_samples=4096, seed=seed))):
+                                    mc_samples=4096, seed=seed, rtol=ALBEDO_RTOL))):
         r = result.to_dict()
         r.pop("details", None)
         out[name] = r
