@@ -31,9 +31,10 @@ import functools
 import numpy as np
 
 from brdfkit.geometry.vectors import reflect
-from brdfkit.models import kernels, pieces
+from brdfkit.models import fast_math, kernels, pieces
 from brdfkit.models.base import BRDFModel
-from brdfkit.models.kernels import BLOCK, U, not_unit, power
+from brdfkit.models.fast_math import UNDERFLOW, fast_exp
+from brdfkit.models.kernels import BLOCK, CHUNK, U, not_unit, power
 from brdfkit.models.lobes import half_vector_jacobian, upper_half_vector
 from brdfkit.models.registry import register
 from brdfkit.params import ParameterSpec
@@ -86,10 +87,12 @@ class _BackVectorLobe(BRDFModel):
         kind, c0, c1, c2 = self._kernel_constants(p, real)
         return kernels.run_pairs(_retro_kernel_compiled(), wi, wo, len(bands),
                                  kernels.band_factor(p["ks"], len(bands), real), kind,
-                                 real(c0), real(c1), real(c2), real(p["cos_power"]))
+                                 real(c0), real(c1), real(c2), real(p["cos_power"]),
+                                 real(UNDERFLOW[real]), band_major=True)
 
     def _kernel_constants(self, p, real) -> tuple[int, float, float, float]:
-        """(lobe code of :func:`quarter_d`, its three constants) in precision ``real``."""
+        """(lobe code: 0 :func:`beckmann_quarter_d`, 1 :func:`blinn_quarter_d`; its three
+        constants) in precision ``real``."""
         raise NotImplementedError
 
     # sampling ---------------------------------------------------------------
@@ -312,16 +315,14 @@ class RetroBlinn(_BackVectorLobe):
 prange = range  # numba's prange in the compiled namespace
 
 
-def quarter_d(kind, d2, z2, c0, c1, c2, real):
-    """D(k) / 4 of the back vector with tan²θk = d2 / z2: kind 0 Beckmann, exp(-t/c0)
-    (1 + t)² / c1 (c0 = α², c1 = 4π α²); kind 1 Blinn, c0 exp(c1 log1p(t)) (c0 = (n+2)/(8π),
-    c1 = -n/2), or c0 (cos²θk)^c2 where c2 = n/2 > 0 (:meth:`RetroBlinn._kernel_constants`)
-    unless that is near the underflow, where the exp-log1p form is kept (as the readable
-    form, in the subnormals too); 0 where the exponential is 0 (t = inf included)."""
+def blinn_quarter_d(d2, z2, c0, c1, c2, real):
+    """D(k) / 4 of the back vector's Blinn lobe (kind 1 of :meth:`_kernel_constants`; kind
+    0 is :func:`beckmann_quarter_d`) with tan²θk = d2 / z2: c0 exp(c1 log1p(t)) (c0 =
+    (n+2)/(8π), c1 = -n/2), or c0 (cos²θk)^c2 where c2 = n/2 > 0
+    (:meth:`RetroBlinn._kernel_constants`) unless that is near the underflow, where the
+    exp-log1p form is kept (as the readable form, in the subnormals too); 0 where the
+    exponential is 0 (t = inf included)."""
     t = d2 / z2
-    if kind == 0:
-        e = np.exp(-t / c0)
-        return e * ((real(1) + t) * (real(1) + t)) / c1 if e > real(0) else real(0)
     if c2 > real(0):  # float64 only (c2 = 0 in float32)
         e = power(z2 / (z2 + d2), c2, real)
         if e >= real(1e-290):
@@ -330,28 +331,55 @@ def quarter_d(kind, d2, z2, c0, c1, c2, real):
     return c0 * e if e > real(0) else real(0)
 
 
-def _retro_kernel(wi, wo, ks, kind, c0, c1, c2, q, out, tol, real):
-    """ks D(k)/4 (cos θi cos θo)^q of the back vector k, 0 below the horizon."""
+def beckmann_quarter_d(t, c0, c1, underflow, real):
+    """D(k) / 4 of the back vector's Beckmann lobe, exp(-t/c0) (1 + t)² / c1 (c0 = α², c1 =
+    4π α²) of t = tan²θk, by :func:`brdfkit.models.fast_math.fast_exp`: 0 where the
+    exponent is below -``underflow`` (t = inf included); branch-free, so that a loop of it
+    vectorizes."""
+    x = -t / c0
+    e = fast_exp(max(x, -underflow), real)
+    return e * ((real(1) + t) * (real(1) + t)) / c1 if x > -underflow else real(0)
+
+
+def _retro_kernel(wi, wo, ks, kind, c0, c1, c2, q, underflow, out, tol, real):
+    """ks D(k)/4 (cos θi cos θo)^q of the back vector k, 0 below the horizon. Per chunk of
+    pairs: one loop reads the directions, one computes D (the Beckmann one vectorized),
+    one the cosine power where q is not 0, and one per band writes its row of the
+    band-major ``out``."""
     pairs, nb = U(wi.shape[0] // 3), U(ks.shape[0])
     tasks = (pairs + U(BLOCK - 1)) // U(BLOCK)
     not_units = np.zeros(tasks, real)
     for task in prange(tasks):
-        bad = real(0)
+        bad_here = real(0)
+        d2, z2, lobe = np.empty(CHUNK, real), np.empty(CHUNK, real), np.empty(CHUNK, real)
+        cc, ok, bad = np.empty(CHUNK, real), np.empty(CHUNK, np.bool_), np.empty(CHUNK, real)
         start = task * U(BLOCK)
-        for p in range(start, min(pairs, start + U(BLOCK))):
-            i = U(3) * p
-            ci, co = wi[i + U(2)], wo[i + U(2)]
-            dx, dy, z = wi[i] - wo[i], wi[i + U(1)] - wo[i + U(1)], ci + co
-            above = (ci > real(0)) & (co > real(0))
-            lobe = real(0)
-            if above:
-                lobe = quarter_d(kind, dx * dx + dy * dy, z * z, c0, c1, c2, real)
-                if q != real(0):
-                    lobe = lobe * power(ci * co, q, real)
-            bad += not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
-            for k in range(nb):  # (a huge ks times lobe 0 is 0, not inf * 0)
-                out[p * nb + k] = ks[k] * lobe if lobe > real(0) else real(0)
-        not_units[task] = bad
+        for lo in range(start, min(pairs, start + U(BLOCK)), U(CHUNK)):
+            m = min(pairs, lo + U(CHUNK)) - lo
+            for p in range(m):
+                i = U(3) * (lo + p)
+                ci, co = wi[i + U(2)], wo[i + U(2)]
+                dx, dy, z = wi[i] - wo[i], wi[i + U(1)] - wo[i + U(1)], ci + co
+                d2[p], z2[p], cc[p] = dx * dx + dy * dy, z * z, ci * co
+                ok[p] = (ci > real(0)) & (co > real(0))
+                bad[p] = not_unit(wi, i, tol, real) + not_unit(wo, i, tol, real)
+            for p in range(m):
+                bad_here += bad[p]
+            if kind == 0:
+                for p in range(m):
+                    lobe[p] = beckmann_quarter_d(d2[p] / z2[p], c0, c1, underflow, real)
+            else:
+                for p in range(m):
+                    lobe[p] = (blinn_quarter_d(d2[p], z2[p], c0, c1, c2, real) if ok[p]
+                               else real(0))
+            if q != real(0):
+                for p in range(m):
+                    lobe[p] = lobe[p] * power(cc[p], q, real) if ok[p] else real(0)
+            for b in range(nb):  # (a huge ks times lobe 0 is 0, not inf * 0)
+                j, k = b * pairs + lo, ks[b]
+                for p in range(m):
+                    out[j + p] = k * lobe[p] if ok[p] & (lobe[p] > real(0)) else real(0)
+        not_units[task] = bad_here
     return int(not_units.sum())
 
 
@@ -360,5 +388,6 @@ def _retro_kernel_compiled():
     from brdfkit.parallel import FAST_MATH, compile_kernels
 
     return compile_kernels(globals(), [("_retro_kernel", _retro_kernel)],
-                           inline=[not_unit, power, quarter_d],
+                           inline=[not_unit, power, *fast_math.inline(), blinn_quarter_d,
+                                   beckmann_quarter_d],
                            fastmath=FAST_MATH - {"reassoc"}, rows=3)[0]
