@@ -12,7 +12,9 @@ memory is the largest traced allocation above the inputs during one further
 call (tracemalloc, which numpy reports its buffers to), the output included.
 Two reference rows give the floor a model pays: the direction check
 (``as_directions``; the compiled kernels fold it into their own pass) and writing an
-output array of that shape once.
+output array of that shape once. On RGB, ggx is timed again just before each model
+(``ggx_seconds_beside``): the "× ggx" column is the ratio to that, so that a shared
+machine's load, which changes from one model's row to the next, cancels.
 Prints a Markdown table; writes benchmarks/results/eval.json.
 """
 
@@ -65,6 +67,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     wi, wo = directions(args.n)
+    ggx = brdfkit.make_model("ggx")
+    ggx.eval(wi, wo)  # compiled or loaded before the first row
     names = args.models.split(",") if args.models else brdfkit.model_names()
     rows = []
     for label, bands in BANDS.items():
@@ -76,17 +80,23 @@ def main(argv=None) -> int:
                                                lambda s=shape: np.full(s, 0.5), args.n, repeat)})
         for name in names:
             model = brdfkit.make_model(name)
+            beside = {}
+            if label == "rgb":
+                beside["ggx_seconds_beside"] = float(np.median(timings(
+                    lambda b=bands: ggx.eval(wi, wo, b), repeat)))
             rows.append({"bands": label, **measure(
-                name, lambda m=model, b=bands: m.eval(wi, wo, b), args.n, repeat)})
+                name, lambda m=model, b=bands: m.eval(wi, wo, b), args.n, repeat), **beside})
 
     rgb = {r["name"]: r["seconds"] for r in rows if r["bands"] == "rgb"}
-    print("| model | RGB ms | 81 bands ms | 81 / RGB | RGB peak MiB | 81 peak MiB |"
-          "\n|---|---:|---:|---:|---:|---:|")
+    print("| model | RGB ms | × ggx | 81 bands ms | 81 / RGB | RGB peak MiB | 81 peak MiB |"
+          "\n|---|---:|---:|---:|---:|---:|---:|")
     for r in (r for r in rows if r["bands"] == "81"):
         r_rgb = next(x for x in rows if x["bands"] == "rgb" and x["name"] == r["name"])
-        print(f"| {r['name']} | {rgb[r['name']] * 1e3:.1f} | {r['seconds'] * 1e3:.1f} | "
-              f"{r['seconds'] / rgb[r['name']]:.1f} | {r_rgb['peak_bytes'] / 2**20:.0f} | "
-              f"{r['peak_bytes'] / 2**20:.0f} |")
+        times_ggx = (f"{r_rgb['seconds'] / r_rgb['ggx_seconds_beside']:.2f}"
+                     if "ggx_seconds_beside" in r_rgb else "")
+        print(f"| {r['name']} | {rgb[r['name']] * 1e3:.1f} | {times_ggx} | "
+              f"{r['seconds'] * 1e3:.1f} | {r['seconds'] / rgb[r['name']]:.1f} | "
+              f"{r_rgb['peak_bytes'] / 2**20:.0f} | {r['peak_bytes'] / 2**20:.0f} |")
 
     load = os.getloadavg()
     print(f"\n{args.n} pairs, median of {args.repeat} calls; load average during the run "
