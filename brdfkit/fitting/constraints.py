@@ -22,9 +22,9 @@ into the lobe and the azimuth must be resolved: 3 nodes per panel, 128 in azimut
 quadratures at 85° and 89°. The fit checks its result with :func:`max_albedo` on the
 finer nodes of ``brdfkit check`` (and the grazing ones) at θi = 0–80° in steps of 10°,
 85° and 89°, φi = 0° and 90°, and where that exceeds 1 by more than :data:`CHECK_TOL`
-fits once more with the limit lowered by the excess. Where the fit keeps the model
-isotropic, the optimizer's nodes are those on one side of the plane of incidence, weighted
-twice (``_nodes``): the same sums on half the nodes.
+fits once more with the limit lowered by the excess. The optimizer's nodes are those on
+one side of the plane of incidence, weighted twice (``_nodes``): the same sums on half the
+nodes, for an isotropic model and for one anisotropic along the tangent axes.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ class AlbedoQuadrature:
         found the quadrature's error above it)."""
         phis = (0.0, 90.0) if anisotropic else (0.0,)
         self.wi, self.wo, self.weight, self.starts = _nodes(
-            tuple(float(t) for t in theta_deg), phis, tuple(nodes), not anisotropic)
+            tuple(float(t) for t in theta_deg), phis, tuple(nodes), True)
         self.incidences = [(t, p) for t in theta_deg for p in phis]
 
     @property
@@ -84,19 +84,23 @@ def _nodes(theta_deg: tuple, phis: tuple, nodes: tuple, mirrored: bool = False):
     :class:`AlbedoQuadrature`, kept per process (a compare makes them for every fit; not
     to be written, but writable: numba compiles a read-only array as another type).
 
-    ``mirrored``: only the nodes on the +y side of the plane of incidence (φi = 0), each
-    weighted twice. An isotropic model's f reads the directions through their dot products
-    with each other and the normal, which the mirror y → -y keeps, while wi lies in that
-    plane: its integrand is even in y, and the mirror quadrature's azimuths pair up across
-    the plane (:func:`~brdfkit.geometry.quadrature.mirror_quadrature`), so the sum is the
-    same on half the nodes."""
+    ``mirrored``: only the nodes on one side of the plane of incidence (y > 0 at φi = 0,
+    x > 0 at φi = 90°), each weighted twice. The mirror across that plane (y → -y, or x →
+    -x) keeps wi, which lies in it, and keeps f: an isotropic model reads the directions
+    through their dot products with each other and the normal, which any mirror keeps, and
+    every registered anisotropic one through its tangent-frame coordinates squared or as
+    products of wi's and wo's (x_i x_o, y_i y_o), which these mirrors keep
+    (tests/fitting/test_constraints.py checks each). Its integrand is even across the
+    plane, and the mirror quadrature's azimuths pair up across it
+    (:func:`~brdfkit.geometry.quadrature.mirror_quadrature`), so the sum is the same on half
+    the nodes."""
     wi, wo, weight, starts = [], [], [], []
     for t in theta_deg:
         for p in phis:
             w = spherical_to_cartesian(np.radians(t), np.radians(p))
             dirs, wts = mirror_quadrature(w, *(nodes if t <= GRAZING_DEG else GRAZING_NODES))
-            if mirrored and p == 0.0:
-                side = dirs[:, 1] > 0
+            if mirrored and p in (0.0, 90.0):
+                side = dirs[:, 1 if p == 0.0 else 0] > 0
                 if 2 * side.sum() != len(dirs):
                     raise AssertionError("the mirror quadrature's nodes do not pair up")
                 dirs, wts = dirs[side], 2 * wts[side]
