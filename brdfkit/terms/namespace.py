@@ -65,8 +65,9 @@ def exp(x):
 def polar_angle(s, c):
     """θ = atan2(s, c) for s >= 0, the angle from the axis of a unit vector whose sin θ and
     cos θ are s and c (s² + c² = 1 within rounding): numpy's arctan2 here; the compiled
-    kernels read it as a form that vectorizes (:func:`brdfkit.models.fast_math.
-    fast_polar_angle`), and :func:`on` as the namespace's ``arctan2``."""
+    kernels read it as a form that vectorizes
+    (:func:`brdfkit.models.fast_math.fast_polar_angle`), and :func:`on` as the
+    namespace's ``arctan2``."""
     return np.arctan2(s, c)
 
 
