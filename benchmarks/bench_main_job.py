@@ -50,6 +50,13 @@ def cpu_name() -> str:
     return platform.processor()
 
 
+def revision(tree: Path) -> str | None:
+    """The commit checked out in ``tree`` (None where it is not a git checkout)."""
+    p = subprocess.run(["git", "-C", str(tree), "rev-parse", "HEAD"], capture_output=True,
+                       text=True)
+    return p.stdout.strip() if p.returncode == 0 else None
+
+
 def run(tree: Path, env: dict, args: list[str]) -> tuple[float, float, str]:
     """(wall s, CPU s of the child processes, stdout) of python ``args`` in ``tree``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -104,7 +111,8 @@ def main(argv=None) -> int:
                 f"{k}_this_over_peer": round(pair["this"][k] / pair["peer"][k], 3)
                 for k in ("compare_wall_s", "compare_cpu_s", "fit_s")}})
     result = {"cpu": cpu_name(), "date": time.strftime("%Y-%m-%d %H:%M"),
-              "peer": str(args.peer), "runs": runs, "ratios": ratios}
+              "this": revision(ROOT), "peer": str(args.peer), "peer_revision": revision(
+                  args.peer), "runs": runs, "ratios": ratios}
     args.out.write_text(json.dumps(result, indent=1))
     for r in ratios:
         print(r)
