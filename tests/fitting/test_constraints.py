@@ -15,10 +15,12 @@ def _albedo(model, nodes):
 @pytest.mark.parametrize("name", model_names())
 def test_the_mirrored_nodes_give_the_albedo_of_all_nodes(name):
     """Half the nodes (one side of the plane of incidence, weighted twice) give an isotropic
-    model's albedo as the whole quadrature does, at every constrained incidence."""
+    model's albedo as the whole quadrature does, at every constrained incidence, at φi = 0
+    and 90° (a sum of it with an anisotropic term is constrained at both)."""
     model = make_model(name)
-    full = constraints._nodes(constraints.THETA_DEG, (0.0,), constraints.NODES, False)
-    half = constraints._nodes(constraints.THETA_DEG, (0.0,), constraints.NODES, True)
+    phis = (0.0, 90.0)
+    full = constraints._nodes(constraints.THETA_DEG, phis, constraints.NODES, False)
+    half = constraints._nodes(constraints.THETA_DEG, phis, constraints.NODES, True)
     assert 2 * len(half[1]) == len(full[1])
     np.testing.assert_allclose(_albedo(model, half), _albedo(model, full), rtol=1e-12,
                                atol=1e-300)
