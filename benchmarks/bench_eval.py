@@ -1,7 +1,7 @@
 """Eval throughput of every registered model: 10^6 direction pairs, RGB and
 81 wavelengths (380:780:5).
 
-    python benchmarks/bench_eval.py [--n 1000000] [--repeat 7] [--models a,b]
+    python benchmarks/bench_eval.py [--n 1000000] [--repeat 7] [--models a,b] [--busy]
 
 Directions are uniform on the upper hemisphere (seeded), so every pair is
 evaluated and none is masked. Each time is the median of ``--repeat`` calls (on
@@ -15,7 +15,8 @@ Two reference rows give the floor a model pays: the direction check
 output array of that shape once. On RGB, ggx is timed again just before each model
 (``ggx_seconds_beside``): the "× ggx" column is the ratio to that, so that a shared
 machine's load, which changes from one model's row to the next, cancels.
-Prints a Markdown table; writes benchmarks/results/eval.json.
+``--busy``: a busy loop in another process holds one core for the whole run (the shared
+machine's case). Prints a Markdown table; writes benchmarks/results/eval.json.
 """
 
 from __future__ import annotations
@@ -24,13 +25,14 @@ import argparse
 import json
 import os
 import platform
+import subprocess
 import sys
 import time
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
-from common import directions, timings
+from common import cpu_name, directions, timings
 
 import brdfkit
 from brdfkit.brdf import as_directions
@@ -64,7 +66,19 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=7, help="timed calls per row (median)")
     ap.add_argument("--models", default="", help="comma-separated registry names (default all)")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--busy", action="store_true",
+                    help="hold one core with a busy loop in another process meanwhile")
     args = ap.parse_args(argv)
+    spinner = (subprocess.Popen([sys.executable, "-c", "while True: pass"]) if args.busy
+               else None)
+    try:
+        return run(args)
+    finally:
+        if spinner is not None:
+            spinner.kill()
+
+
+def run(args) -> int:
 
     wi, wo = directions(args.n)
     ggx = brdfkit.make_model("ggx")
@@ -99,13 +113,14 @@ def main(argv=None) -> int:
               f"{r_rgb['peak_bytes'] / 2**20:.0f} | {r['peak_bytes'] / 2**20:.0f} |")
 
     load = os.getloadavg()
-    print(f"\n{args.n} pairs, median of {args.repeat} calls; load average during the run "
-          f"{load[0]:.1f} on {os.cpu_count()} CPUs")
+    print(f"\n{args.n} pairs, median of {args.repeat} calls; {cpu_name()}, load average "
+          f"during the run {load[0]:.1f} on {os.cpu_count()} CPUs"
+          + ("; a busy loop held one core" if args.busy else ""))
     meta = {"pairs": args.n, "repeat": args.repeat, "numpy": np.__version__,
             "numba": getattr(sys.modules.get("numba"), "__version__", None),
             "brdfkit": brdfkit.__version__, "python": platform.python_version(),
             "machine": platform.machine(), "cpus": os.cpu_count(),
-            "load_average": load,
+            "load_average": load, "other_core_busy": args.busy, "cpu": cpu_name(),
             "date": time.strftime("%Y-%m-%d %H:%M:%S")}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".json.tmp")
